@@ -1,0 +1,1 @@
+"""The runtime: optics, MPC, simulator, perception, low-level control, loop, bags, report."""

@@ -1,0 +1,1 @@
+"""shotlang: the shot language (load, check, compile)."""
