@@ -24,3 +24,16 @@ class CameraFrame:
     K: NDArray[np.float64]
     R_wc: NDArray[np.float64]
     p_world: NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Detection:
+    """A detector's box in one image: class, score and pixel corners (u right, v down)."""
+
+    cls: str
+    score: float
+    u_min_px: float
+    v_min_px: float
+    u_max_px: float
+    v_max_px: float
+    camera: str = 'perception'

@@ -34,6 +34,8 @@ class TargetState:
     p_world: Array  # (3,) m
     v_world: Array  # (3,) m/s
     R_wt: Array  # (3, 3) target frame (FLU) to world
+    #: Position covariance (3, 3) m² of an estimate; None for ground truth.
+    covariance: Array | None = None
 
 
 @dataclass(frozen=True)
