@@ -42,3 +42,5 @@ class Tick:
     perception_frame: CameraFrame | None = None
     #: High-rate setpoints sent between this tick and the next (time s, VehicleState-like).
     setpoints: tuple[VehicleState, ...] = field(default=())
+    #: Targets whose track was LOST at this tick (the loop held instead of solving).
+    lost_targets: tuple[str, ...] = ()

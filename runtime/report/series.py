@@ -136,7 +136,7 @@ def build_series(plan: Plan, ticks: Sequence[Tick]) -> Series:
         solve_time_s=_nan(n),
         iterations=_nan(n),
         solve_status=[],
-        lost=np.array([bool(getattr(tk, 'lost_targets', ())) for tk in ticks], dtype=bool),
+        lost=np.array([bool(tk.lost_targets) for tk in ticks], dtype=bool),
         cost_terms={k: _nan(n) for k in cost_keys},
     )
     cam = plan.camera
