@@ -1,0 +1,345 @@
+"""Low-level control: the MPC's N planned states become jerk-limited setpoints at a high rate (Ruckig).
+
+Paper §V-E splits each MPC command with linear interpolation; here every axis — drone x, y, z,
+gimbal yaw and pitch, focal length, focus distance, aperture — gets its own Ruckig trajectory
+from the current setpoint state (position, velocity, acceleration) to the planned state one ΔT
+ahead (position and velocity), with velocity, acceleration and jerk limits.  Each replan starts
+from where the previous trajectory is at that instant, so velocity and acceleration never jump.
+The installed Ruckig (community edition) has no intermediate waypoints, so only the next planned
+state is a target; the rest of the horizon is used for its velocity.  The camera's roll in the
+planned R_wc is ignored: the gimbal has yaw and pitch only.
+
+This is the only module that imports ``ruckig``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+import ruckig
+
+from runtime.state import Array, VehicleState, camera_rotation
+from shotlang.plan import IntrinsicLimits, Plan
+
+#: Time for a gimbal or lens motor to reach its full rate from rest (s); the Plan gives rates only.
+RAMP_TO_RATE_S = 0.2
+#: Time for such a motor to reach its full acceleration (s), which sets its jerk limit.
+RAMP_TO_ACCELERATION_S = 0.1
+
+AXES = ('x', 'y', 'z', 'yaw', 'pitch', 'focal_length', 'focus_distance', 'aperture')
+
+
+class LowLevelError(ValueError):
+    """A plan or limit the low-level controller cannot use."""
+
+
+class PlannedStates(Protocol):
+    """What the low-level controller reads from an MPC result (``runtime.mpc.MpcResult``)."""
+
+    t_s: Array  # (N+1,) s, plan time of each planned state
+    p_world: Array  # (N+1, 3) m
+    v_world: Array  # (N+1, 3) m/s
+    R_wc: Array  # (N+1, 3, 3)
+    focal_length_m: Array  # (N+1,)
+    focus_distance_m: Array  # (N+1,)
+    aperture_fnum: Array  # (N+1,)
+
+
+@dataclass(frozen=True)
+class Setpoint:
+    """One command for the vehicle at plan time ``t_s``: drone state, gimbal angles, lens intrinsics."""
+
+    t_s: float
+    p_world: Array  # (3,) m
+    v_world: Array  # (3,) m/s
+    a_world: Array  # (3,) m/s²
+    yaw_rad: float  # camera heading, ENU, 0 = east
+    pitch_rad: float  # positive looks down; roll is kept 0
+    focal_length_m: float
+    focus_distance_m: float
+    aperture_fnum: float
+
+    @property
+    def R_wc(self) -> Array:
+        """Camera body (FLU) to world rotation of the commanded gimbal angles."""
+        return camera_rotation(self.yaw_rad, self.pitch_rad)
+
+    def to_vehicle_state(self) -> VehicleState:
+        """The setpoint as a :class:`VehicleState` (for recording next to the measured state)."""
+        return VehicleState(
+            t_s=self.t_s,
+            p_world=self.p_world.copy(),
+            v_world=self.v_world.copy(),
+            R_wc=self.R_wc,
+            focal_length_m=self.focal_length_m,
+            focus_distance_m=self.focus_distance_m,
+            aperture_fnum=self.aperture_fnum,
+        )
+
+
+@dataclass(frozen=True)
+class AxisLimits:
+    """Kinematic limits of one axis (unit of the axis per s, s², s³) and its position range."""
+
+    velocity: float
+    acceleration: float
+    jerk: float
+    minimum: float = -math.inf
+    maximum: float = math.inf
+
+    @property
+    def fixed(self) -> bool:
+        """True when the axis cannot move (a lens without that motor)."""
+        return self.velocity <= 0.0 or self.minimum == self.maximum
+
+
+def _motor_limits(rate: float, minimum: float = -math.inf, maximum: float = math.inf) -> AxisLimits:
+    acceleration = rate / RAMP_TO_RATE_S
+    return AxisLimits(rate, acceleration, acceleration / RAMP_TO_ACCELERATION_S, minimum, maximum)
+
+
+def _lens_limits(lim: IntrinsicLimits) -> AxisLimits:
+    if lim.fixed:
+        return AxisLimits(0.0, 0.0, 0.0, lim.min, lim.max)
+    return _motor_limits(lim.rate_max, lim.min, lim.max)
+
+
+def axis_limits(plan: Plan) -> tuple[AxisLimits, ...]:
+    """Limits of every axis in :data:`AXES` order.
+
+    The drone's limits apply per axis (box bounds, as the MPC's C); gimbal and lens motors get
+    the Plan's rate bound and accelerations that reach it in :data:`RAMP_TO_RATE_S`.
+    """
+    d = plan.drone
+    for name, value in (('velocity_max_m_s', d.velocity_max_m_s), ('acceleration_max_m_s2', d.acceleration_max_m_s2),
+                        ('jerk_max_m_s3', d.jerk_max_m_s3), ('gimbal_rate_max_rad_s', d.gimbal_rate_max_rad_s)):
+        if not value > 0.0:
+            msg = f'drone {name} {value!r} must be > 0'
+            raise LowLevelError(msg)
+    drone_axis = AxisLimits(d.velocity_max_m_s, d.acceleration_max_m_s2, d.jerk_max_m_s3)
+    cam = plan.camera
+    return (
+        drone_axis,
+        drone_axis,
+        drone_axis,
+        _motor_limits(d.gimbal_rate_max_rad_s),
+        _motor_limits(d.gimbal_rate_max_rad_s, d.gimbal_pitch_min_rad, d.gimbal_pitch_max_rad),
+        _lens_limits(cam.focal_length_m),
+        _lens_limits(cam.focus_distance_m),
+        _lens_limits(cam.aperture_fnum),
+    )
+
+
+def yaw_pitch_from_R_wc(R_wc: Array) -> tuple[float, float]:
+    """Heading and pitch (rad, positive looks down) of the optical axis of ``R_wc``; roll is dropped."""
+    forward = np.asarray(R_wc, dtype=float)[:, 0]
+    yaw = math.atan2(forward[1], forward[0])
+    pitch = math.asin(float(np.clip(-forward[2], -1.0, 1.0)))
+    return yaw, pitch
+
+
+def wrap_angle(angle_rad: float) -> float:
+    """``angle_rad`` wrapped to [−π, π)."""
+    return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@dataclass
+class _AxisTrajectory:
+    """A Ruckig trajectory of one axis started at plan time ``t0_s`` (or a constant for a fixed axis)."""
+
+    t0_s: float
+    trajectory: ruckig.Trajectory | None
+    hold_value: float
+    braking: bool
+
+    def state(self, t_s: float) -> tuple[float, float, float]:
+        if self.trajectory is None:
+            return self.hold_value, 0.0, 0.0
+        # Ruckig extrapolates past its end with constant acceleration; clamp to the end instead
+        # (a braking trajectory ends at rest; a planned one is extended by a brake, see _extend).
+        tau = min(max(0.0, t_s - self.t0_s), self.trajectory.duration)
+        p, v, a = self.trajectory.at_time(tau)
+        return p[0], v[0], a[0]
+
+    def end_s(self) -> float:
+        return math.inf if self.trajectory is None else self.t0_s + self.trajectory.duration
+
+
+class LowLevel:
+    """Turns MPC plans into jerk-limited setpoints at ``rate_hz`` (paper §V-E, with Ruckig instead of lines)."""
+
+    def __init__(self, plan: Plan, rate_hz: float = 50.0, use_plan_acceleration: bool = True) -> None:
+        if not rate_hz > 0.0:
+            msg = f'rate_hz {rate_hz!r} must be > 0'
+            raise LowLevelError(msg)
+        self.plan = plan
+        self.rate_hz = rate_hz
+        self.limits = axis_limits(plan)
+        #: Target the plan's acceleration at the next state too (smoother), else arrive with a = 0.
+        self.use_plan_acceleration = use_plan_acceleration
+        self._ruckig = ruckig.Ruckig(1)
+        d, cam = plan.drone, plan.camera
+        start = (*d.start_position_world, d.start_yaw_rad, d.start_pitch_rad,
+                 cam.focal_length_m.initial, cam.focus_distance_m.initial, cam.aperture_fnum.initial)
+        self._axes = [_AxisTrajectory(0.0, None, float(v), True) for v in start]
+
+    # -- queries --------------------------------------------------------------------------
+
+    def state(self, t_s: float) -> Setpoint:
+        """The setpoint at plan time ``t_s`` (position, velocity, acceleration of every axis)."""
+        self._extend(t_s)
+        s = [ax.state(t_s) for ax in self._axes]
+        lim = self.limits
+        # Ranges are targets' bounds already; clamping guards the commanded value against overshoot.
+        pitch, f, F, A = (float(np.clip(s[k][0], lim[k].minimum, lim[k].maximum)) for k in (4, 5, 6, 7))
+        return Setpoint(
+            t_s=t_s,
+            p_world=np.array([s[0][0], s[1][0], s[2][0]]),
+            v_world=np.array([s[0][1], s[1][1], s[2][1]]),
+            a_world=np.array([s[0][2], s[1][2], s[2][2]]),
+            yaw_rad=wrap_angle(s[3][0]),
+            pitch_rad=pitch,
+            focal_length_m=f,
+            focus_distance_m=F,
+            aperture_fnum=A,
+        )
+
+    def axis_state(self, t_s: float) -> Array:
+        """(8, 3) position, velocity, acceleration of every axis in :data:`AXES` order (yaw unwrapped)."""
+        self._extend(t_s)
+        return np.array([ax.state(t_s) for ax in self._axes])
+
+    def setpoints(self, t0_s: float, t1_s: float) -> list[Setpoint]:
+        """Setpoints sampled every 1/rate_hz in [t0_s, t1_s)."""
+        step = 1.0 / self.rate_hz
+        count = max(0, math.ceil((t1_s - t0_s) / step - 1e-9))
+        return [self.state(t0_s + i * step) for i in range(count)]
+
+    # -- commands -------------------------------------------------------------------------
+
+    def replan(self, t_s: float, res: PlannedStates) -> None:
+        """Start new trajectories at ``t_s`` from the current setpoint toward the planned state one ΔT ahead."""
+        times = np.asarray(res.t_s, dtype=float)
+        future = np.nonzero(times > t_s + 1e-6)[0]
+        if future.size == 0:
+            msg = f'plan ends at t = {times[-1]:.3f} s, before the replan time {t_s:.3f} s'
+            raise LowLevelError(msg)
+        j = int(future[0])
+        duration = float(times[j] - t_s)
+        current = self.axis_state(t_s)
+        targets = self._targets(res, j, current_yaw=float(current[3, 0]))
+        for i, (target_p, target_v, target_a) in enumerate(targets):
+            self._axes[i] = self._trajectory(i, t_s, current[i], target_p, target_v, target_a, duration)
+
+    def hold(self, t_s: float) -> None:
+        """Safe hold: every axis decelerates to rest from its current setpoint state (jerk-limited)."""
+        current = self.axis_state(t_s)
+        for i in range(len(AXES)):
+            self._axes[i] = self._brake(i, t_s, current[i])
+
+    # -- internals ------------------------------------------------------------------------
+
+    def _targets(self, res: PlannedStates, j: int, current_yaw: float) -> list[tuple[float, float, float]]:
+        """(position, velocity, acceleration) targets of every axis at planned state ``j``."""
+        times = np.asarray(res.t_s, dtype=float)
+        p = np.asarray(res.p_world, dtype=float)
+        v = np.asarray(res.v_world, dtype=float)
+        n = len(times)
+        lo, hi = max(0, j - 1), min(n - 1, j + 1)
+        dt = times[hi] - times[lo]
+        if self.use_plan_acceleration and dt > 0.0:
+            a = (v[hi] - v[lo]) / dt
+        else:
+            a = np.zeros(3)
+        angles = np.array([yaw_pitch_from_R_wc(R) for R in np.asarray(res.R_wc, dtype=float)])
+        angles[:, 0] = np.unwrap(angles[:, 0])
+        # The gimbal turns the short way: move the planned yaws next to the current (unwrapped) yaw.
+        angles[:, 0] += current_yaw + wrap_angle(angles[j, 0] - current_yaw) - angles[j, 0]
+        lens = np.stack([np.asarray(res.focal_length_m, float), np.asarray(res.focus_distance_m, float),
+                         np.asarray(res.aperture_fnum, float)], axis=1)
+        others = np.concatenate([angles, lens], axis=1)  # (n, 5)
+        rates = (others[hi] - others[lo]) / dt if dt > 0.0 else np.zeros(5)
+        out = [(float(p[j, k]), float(v[j, k]), float(a[k])) for k in range(3)]
+        out += [(float(others[j, k]), float(rates[k]), 0.0) for k in range(5)]
+        return out
+
+    def _trajectory(self, i: int, t_s: float, current: Array, target_p: float, target_v: float,
+                    target_a: float, duration_s: float) -> _AxisTrajectory:
+        lim = self.limits[i]
+        if lim.fixed:
+            return _AxisTrajectory(t_s, None, float(np.clip(current[0], lim.minimum, lim.maximum)), True)
+        target_p = float(np.clip(target_p, lim.minimum, lim.maximum))
+        if target_p in (lim.minimum, lim.maximum):
+            target_v, target_a = 0.0, 0.0  # arrive at a range end at rest
+        target_v = float(np.clip(target_v, -lim.velocity, lim.velocity))
+        target_a = float(np.clip(target_a, -lim.acceleration, lim.acceleration))
+        if abs(target_v) + target_a * target_a / (2.0 * lim.jerk) > lim.velocity:
+            target_a = 0.0  # the target acceleration would carry the velocity past its limit
+        inp = self._input(lim, current)
+        inp.target_position = [target_p]
+        inp.target_velocity = [target_v]
+        inp.target_acceleration = [target_a]
+        inp.minimum_duration = duration_s
+        traj = ruckig.Trajectory(1)
+        if self._calculate(inp, traj):
+            return _AxisTrajectory(t_s, traj, target_p, False)
+        inp.target_acceleration = [0.0]
+        if self._calculate(inp, traj):
+            return _AxisTrajectory(t_s, traj, target_p, False)
+        return self._brake(i, t_s, current)
+
+    def _brake(self, i: int, t_s: float, current: Array) -> _AxisTrajectory:
+        lim = self.limits[i]
+        if lim.fixed:
+            return _AxisTrajectory(t_s, None, float(current[0]), True)
+        inp = self._input(lim, current)
+        inp.control_interface = ruckig.ControlInterface.Velocity
+        inp.target_velocity = [0.0]
+        inp.target_acceleration = [0.0]
+        traj = ruckig.Trajectory(1)
+        if not self._calculate(inp, traj):
+            msg = f'Ruckig cannot brake axis {AXES[i]} from state {tuple(current)!r}'
+            raise LowLevelError(msg)
+        return _AxisTrajectory(t_s, traj, float(current[0]), True)
+
+    def _input(self, lim: AxisLimits, current: Sequence[float]) -> ruckig.InputParameter:
+        inp = ruckig.InputParameter(1)
+        # Numerical noise of a previous profile can sit a hair outside the limits.
+        inp.current_position = [float(current[0])]
+        inp.current_velocity = [float(np.clip(current[1], -lim.velocity, lim.velocity))]
+        inp.current_acceleration = [float(np.clip(current[2], -lim.acceleration, lim.acceleration))]
+        inp.max_velocity = [lim.velocity]
+        inp.max_acceleration = [lim.acceleration]
+        inp.max_jerk = [lim.jerk]
+        return inp
+
+    def _calculate(self, inp: ruckig.InputParameter, traj: ruckig.Trajectory) -> bool:
+        try:
+            result = self._ruckig.calculate(inp, traj)
+        except ruckig.RuckigError:
+            return False
+        return result in (ruckig.Result.Working, ruckig.Result.Finished)
+
+    def _extend(self, t_s: float) -> None:
+        """Past the end of a planned trajectory (no replan came), brake to rest from its end state."""
+        for i, ax in enumerate(self._axes):
+            end = ax.end_s()
+            if not ax.braking and t_s > end:
+                self._axes[i] = self._brake(i, end, np.array(ax.state(end)))
+
+
+__all__ = [
+    'AXES',
+    'AxisLimits',
+    'LowLevel',
+    'LowLevelError',
+    'PlannedStates',
+    'Setpoint',
+    'axis_limits',
+    'wrap_angle',
+    'yaw_pitch_from_R_wc',
+]
