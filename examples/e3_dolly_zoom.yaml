@@ -3,10 +3,24 @@
 # E3 - Dolly zoom in the desert (CineMPC paper, Scenario B, Experiment 3).
 # Camera: simulation camera of Table II (960x540 px, 23.76x13.365 mm sensor, c = 0.03 mm).
 # Constraints: Table III (f 15-500 mm at 7 mm/s, F 4-2000 m at 15 m/s, A f/1.2-f/22 at 3/s,
-# |a| <= 1 m/s^2, |Omega| <= 0.25 rad/s). Weights: Table IV, rows E3-seq.1 and E3-seq.2.
+# |a| <= 1 m/s^2, |Omega| <= 0.25 rad/s). Scenario B: dt = 0.3 s, N = 5.
+# Weights: Table IV, rows E3-seq.1 (w_Dn 10, w_Df 0, w_im.x 0.5, w_im.y 1, w_d 0, w_R 500,
+# w_f 10) and E3-seq.2 (w_Dn 10, w_Df 10, w_im.x 0.5, w_im.y 1.5, w_d 0, w_R 500, w_f 0.75).
 # Sequence 1: cowboy shot, nose on the upper third, hips on the lower third, from the front.
 # Sequence 2: focal length 35 mm -> 450 mm while the framing holds; near = d(actor) - 3 m,
 # far ramps from d + 5 m to d + 55 m; distance left to the solver.
+#
+# Where this script goes beyond the paper's numbers:
+# - duration of sequence 2: the ramp climbs 415 mm; at the 7 mm/s rate limit that needs at
+#   least 59.3 s, so it lasts 60 s (6.92 mm/s). Sequence 1 lasts 12 s (not stated in the paper).
+# - geofence: keeping the cowboy framing (nose-hips 0.72 m over 180 px) needs
+#   d = fy * dz / dv = (40.4 px/mm * f) * 0.72 m / 180 px: 5.66 m at 35 mm, 72.8 m at 450 mm, so
+#   the box reaches 100 m from the actor (the drone backs away south of him).
+# - the paper also narrows the depth of field to d + 1 m when the cacti come into view; that
+#   third phase is left out here.
+# Thin-lens check of sequence 2 (near d - 3 m, far d + 5..55 m, d as above): the requested
+# limits need f/5.8 at the start, f/13.0 half-way and f/22.07 at 450 mm, just past the lens's
+# f/22 (the paper's aperture also runs to its limit).
 shot: dolly-zoom
 
 camera:
@@ -60,7 +74,12 @@ sequences:
   - name: dolly-zoom
     duration: 60s
     same: previous           # keep the cowboy-shot framing and viewpoint
-    focal_length: {value: ramp(35mm, 450mm), weight: 0.75}
+    frame:                   # the same positions, with E3-seq.2's w_im.y = 1.5
+      actor.nose: {at: [center, upper-third], weight: [0.5, 1.5]}
+      actor.hips: {at: [center, lower-third], weight: [0.5, 1.5]}
+    focal_length:
+      value: ramp(35mm, 450mm)
+      weight: 0.75
     focus:
       near: distance(actor) - 3m
       far: distance(actor) + ramp(5m, 55m)
