@@ -248,4 +248,104 @@ def read_text(path: str | Path) -> str:
     return Path(path).read_text(encoding='utf-8')
 
 
-__all__ = ['Document', 'DuplicateKey', 'Node', 'parse_yaml', 'read_text']
+@dataclass
+class TargetDecl:
+    """A target as the script declares it (``targets: <name>: ...``)."""
+
+    name: str
+    cls: str
+    node: Node
+    span: Span
+
+
+@dataclass
+class ObstacleDecl:
+    """An obstacle as the script declares it."""
+
+    name: str
+    cls: str
+    node: Node
+    span: Span
+
+
+@dataclass
+class SequenceDecl:
+    """One entry of ``sequences:``; ``name`` defaults to ``seq<index+1>``."""
+
+    index: int
+    name: str
+    node: Node
+    span: Span
+
+
+@dataclass
+class Script:
+    """A loaded shot script: source, node tree and typed declarations.
+
+    ``diagnostics`` holds what loading found (YAML syntax, schema, duplicate keys); the
+    declarations are filled only when the document has the script's shape.
+    """
+
+    path: str
+    text: str
+    root: Node | None
+    diagnostics: list[Diagnostic] = field(default_factory=list)
+    name: str = ''
+    targets: list[TargetDecl] = field(default_factory=list)
+    obstacles: list[ObstacleDecl] = field(default_factory=list)
+    sequences: list[SequenceDecl] = field(default_factory=list)
+
+    @property
+    def well_formed(self) -> bool:
+        """True when loading found no error, so the checker and compiler can read every node."""
+        return self.root is not None and not any(d.severity == 'error' for d in self.diagnostics)
+
+    def section(self, key: str) -> Node | None:
+        """Top-level section ``key`` (``camera``, ``drone``, ...), or None."""
+        return self.root.get(key) if self.root is not None else None
+
+
+def loads(text: str, path: str = '<string>') -> Script:
+    """Load a script from its text; problems go to ``Script.diagnostics``, nothing raises."""
+    from shotlang.schema import validate
+
+    doc = parse_yaml(text, path)
+    script = Script(path, text, doc.root, list(doc.diagnostics))
+    for dup in doc.duplicates:
+        script.diagnostics.append(Diagnostic(
+            dup.span, 'error', 'E203', f'`{dup.key}` is given twice in the same mapping',
+            f'the first `{dup.key}` is on line {dup.first.line}; rename or remove one', path))
+    root = doc.root
+    if root is None:
+        return script
+    script.diagnostics.extend(validate(root, path))
+    if not script.well_formed:
+        return script
+    name = root.get('shot')
+    script.name = str(name.value) if name is not None else ''
+    for tname, tnode in (root.get('targets').items() if root.get('targets') else []):
+        cls = tnode.get('class')
+        script.targets.append(TargetDecl(tname, str(cls.value) if cls else '', tnode, tnode.key_span or tnode.span))
+    for oname, onode in (root.get('obstacles').items() if root.get('obstacles') else []):
+        cls = onode.get('class')
+        script.obstacles.append(ObstacleDecl(oname, str(cls.value) if cls else 'obstacle', onode,
+                                             onode.key_span or onode.span))
+    seqs = root.get('sequences')
+    for i, snode in enumerate(seqs.children() if seqs else []):
+        sname = snode.get('name')
+        script.sequences.append(SequenceDecl(i, str(sname.value) if sname else f'seq{i + 1}', snode, snode.span))
+    return script
+
+
+def load(path: str | Path) -> Script:
+    """Load the script at ``path``; raises ``FileNotFoundError``/``OSError`` only for the file itself."""
+    try:
+        text = read_text(path)
+    except UnicodeDecodeError as exc:
+        diag = Diagnostic(NOWHERE, 'error', 'E001', f'the script is not UTF-8 text ({exc.reason})', '', str(path))
+        return Script(str(path), '', None, [diag])
+    return loads(text, str(path))
+
+
+__all__ = ['Document', 'DuplicateKey', 'Node', 'ObstacleDecl', 'Script', 'SequenceDecl', 'TargetDecl',
+           'load', 'loads', 'parse_yaml', 'read_text']
