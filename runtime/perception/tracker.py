@@ -1,0 +1,275 @@
+"""Multi-target tracker: detections → measured centres → association → one Kalman filter per target."""
+
+from __future__ import annotations
+
+import enum
+import math
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from runtime.frame import CameraFrame, Detection
+from runtime.perception.association import GATE_CHI2_3D, assign
+from runtime.perception.depth import DepthSettings, Measurement, measure
+from runtime.perception.errors import PerceptionError
+from runtime.perception.estimation import OrientationEstimator, TargetFilter
+from runtime.state import TargetPrediction, TargetState
+from shotlang.plan import Circle, ConstantVelocity, Motion, Plan, Static, TargetSpec, Waypoints
+
+Array = NDArray[np.float64]
+
+
+class TrackStatus(enum.Enum):
+    """What the tracker knows about one target at this update."""
+
+    #: Never seen and no start position known: no estimate yet.
+    WAITING = 'waiting'
+    #: Measured at this update.
+    TRACKING = 'tracking'
+    #: Missed at this update, predicted from the filter; still within the timeout.
+    COASTING = 'coasting'
+    #: Not measured for longer than the timeout: the estimate is frozen, the loop should hold.
+    LOST = 'lost'
+
+    @property
+    def usable(self) -> bool:
+        """True when the estimate may drive the camera (tracking or coasting)."""
+        return self in (TrackStatus.TRACKING, TrackStatus.COASTING)
+
+
+@dataclass(frozen=True)
+class TrackerSettings:
+    """Tuning of the tracker (times s, distances m, accelerations m/s²)."""
+
+    #: A target not measured for this long becomes LOST.
+    lost_timeout_s: float = 2.0
+    #: Squared Mahalanobis gate of a measurement to a track's prediction.
+    gate_chi2: float = GATE_CHI2_3D
+    #: A LOST target is picked up again by an unclaimed detection of its class this close (m)
+    #: to where it was lost.
+    reacquire_radius_m: float = 6.0
+    #: Process noise: std of the unmodelled acceleration of moving and of static targets.
+    acceleration_std_moving_m_s2: float = 1.0
+    acceleration_std_static_m_s2: float = 0.05
+    #: Uncertainty of a start position from the plan, and of an unknown start velocity.
+    prior_position_std_m: float = 1.0
+    initial_velocity_std_m_s: float = 2.0
+    #: Start tracks at the scene's known start positions when the plan has them.
+    use_scene_prior: bool = True
+    #: Orientation hysteresis (m/s): follow the velocity above ``speed_on``, hold below ``speed_off``.
+    speed_on_m_s: float = 0.6
+    speed_off_m_s: float = 0.3
+    #: Depth validity and measurement noise; None takes the range of the plan's depth camera.
+    depth: DepthSettings | None = None
+
+
+@dataclass(frozen=True)
+class TrackerUpdate:
+    """The tracker's answer at one instant.
+
+    Unpacks as ``estimates, predictions, status = tracker.update(...)``.
+    """
+
+    t_s: float
+    #: One estimate per target that has one (not WAITING), in plan order.
+    estimates: tuple[TargetState, ...]
+    #: N+1 predicted poses per target with an estimate, at t, t+ΔT, …, t+NΔT (ΔT, N of the plan).
+    predictions: dict[str, TargetPrediction]
+    #: Status of every target of the plan.
+    status: dict[str, TrackStatus]
+    #: The measurement that updated each target at this instant.
+    measurements: dict[str, Measurement] = field(default_factory=dict)
+    #: Detections of a scripted class kept at this instant (after the class filter).
+    detections: tuple[Detection, ...] = ()
+
+    @property
+    def all_usable(self) -> bool:
+        """True when every target is TRACKING or COASTING (the MPC may run); else the loop holds."""
+        return all(s.usable for s in self.status.values())
+
+    @property
+    def unusable(self) -> tuple[str, ...]:
+        """Names of the targets that are WAITING or LOST."""
+        return tuple(n for n, s in self.status.items() if not s.usable)
+
+    def __iter__(self) -> Iterator[object]:
+        """(estimates, predictions, status), for tuple unpacking."""
+        return iter((self.estimates, self.predictions, self.status))
+
+
+def motion_start_world(motion: Motion) -> Array:
+    """Where a scene motion puts its target at t = 0 (m)."""
+    if isinstance(motion, Static):
+        return np.asarray(motion.position_world, dtype=float)
+    if isinstance(motion, Waypoints):
+        return np.asarray(motion.points_world[0], dtype=float)
+    if isinstance(motion, ConstantVelocity):
+        return np.asarray(motion.start_world, dtype=float)
+    if isinstance(motion, Circle):
+        c = np.asarray(motion.center_world, dtype=float)
+        a = motion.start_angle_rad
+        return c + motion.radius_m * np.array([math.cos(a), math.sin(a), 0.0])
+    msg = f'unknown motion {motion!r}'
+    raise PerceptionError(msg)
+
+
+class _Track:
+    """Everything the tracker keeps about one target."""
+
+    def __init__(self, spec: TargetSpec, settings: TrackerSettings) -> None:
+        self.spec = spec
+        self.settings = settings
+        self.filter: TargetFilter | None = None
+        self.orientation = OrientationEstimator(spec.heading_rad, settings.speed_on_m_s, settings.speed_off_m_s)
+        self.last_seen_s = -math.inf
+        self.status = TrackStatus.WAITING
+        self.frozen: TargetState | None = None
+
+    @property
+    def acceleration_std_m_s2(self) -> float:
+        s = self.settings
+        return s.acceleration_std_moving_m_s2 if self.spec.moving else s.acceleration_std_static_m_s2
+
+    def start(self, t_s: float, p_world: Array, position_std_m: float) -> None:
+        v_std = self.settings.initial_velocity_std_m_s if self.spec.moving else 0.1
+        self.filter = TargetFilter(t_s, p_world, position_std_m, v_std, self.acceleration_std_m_s2)
+        self.last_seen_s = t_s
+        self.frozen = None
+
+    def state(self) -> TargetState | None:
+        if self.frozen is not None:
+            return self.frozen
+        if self.filter is None:
+            return None
+        return TargetState(self.spec.name, self.filter.p_world, self.filter.v_world,
+                           self.orientation.R_wt, self.filter.position_covariance)
+
+
+class Tracker:
+    """Tracks every target of a plan from detections in RGB-D frames (paper §VI)."""
+
+    def __init__(self, plan: Plan, settings: TrackerSettings = TrackerSettings()) -> None:
+        if settings.depth is None:
+            dc = plan.depth_camera
+            settings = replace(settings, depth=DepthSettings(depth_min_m=dc.depth_min_m, depth_max_m=dc.depth_max_m))
+        self.plan = plan
+        self.settings = settings
+        self.classes = frozenset(t.cls for t in plan.targets)
+        self._tracks = [_Track(spec, settings) for spec in plan.targets]
+        self._started = False
+
+    def _start_from_scene(self, t_s: float) -> None:
+        for track in self._tracks:
+            motion = self.plan.scene.motions.get(track.spec.name)
+            if motion is not None:
+                track.start(t_s, motion_start_world(motion), self.settings.prior_position_std_m)
+                track.status = TrackStatus.COASTING
+
+    def update(self, t_s: float, frame: CameraFrame | None, detections: Sequence[Detection]) -> TrackerUpdate:
+        """Advance every track to ``t_s`` (s) and correct it with the detections made in ``frame``."""
+        if not self._started:
+            self._started = True
+            if self.settings.use_scene_prior:
+                self._start_from_scene(t_s)
+        kept = tuple(d for d in detections if d.cls in self.classes)
+        for track in self._tracks:
+            if track.filter is not None and track.status is not TrackStatus.LOST:
+                track.filter.predict(t_s)
+        depth = self.settings.depth or DepthSettings()
+        # Measure each (track, detection) pair of the same class: the centre depends on the
+        # target's size, so two targets of one class may read the same box differently.
+        pair: dict[tuple[int, int], Measurement] = {}
+        if frame is not None:
+            for i, track in enumerate(self._tracks):
+                for j, det in enumerate(kept):
+                    if det.cls == track.spec.cls:
+                        m = measure(frame, det, track.spec, depth)
+                        if m is not None:
+                            pair[(i, j)] = m
+        measured: dict[str, Measurement] = {}
+        claimed: set[int] = set()
+        active = [i for i, tr in enumerate(self._tracks) if tr.filter is not None and tr.status is not TrackStatus.LOST]
+        cost = np.full((len(active), len(kept)), np.inf)
+        for a, i in enumerate(active):
+            flt = self._tracks[i].filter
+            assert flt is not None
+            for j in range(len(kept)):
+                m = pair.get((i, j))
+                if m is not None:
+                    cost[a, j] = flt.mahalanobis_sq(m.p_world, m.covariance_world)
+        result = assign(cost, self.settings.gate_chi2)
+        for a, j in result.matches:
+            i = active[a]
+            track = self._tracks[i]
+            m = pair[(i, j)]
+            assert track.filter is not None
+            track.filter.update(m.p_world, m.covariance_world)
+            track.last_seen_s = t_s
+            track.status = TrackStatus.TRACKING
+            measured[track.spec.name] = m
+            claimed.add(j)
+        # Tracks without an estimate take a free detection of their class; LOST tracks take one
+        # near where they were lost.
+        for i, track in enumerate(self._tracks):
+            if track.status not in (TrackStatus.WAITING, TrackStatus.LOST):
+                continue
+            best: tuple[float, int] | None = None
+            for j in range(len(kept)):
+                m = pair.get((i, j))
+                if j in claimed or m is None:
+                    continue
+                if track.status is TrackStatus.LOST and track.frozen is not None:
+                    dist = float(np.linalg.norm(m.p_world - track.frozen.p_world))
+                    if dist > self.settings.reacquire_radius_m:
+                        continue
+                else:
+                    dist = float(m.u_px)  # first detections: take them left to right
+                if best is None or dist < best[0]:
+                    best = (dist, j)
+            if best is not None:
+                m = pair[(i, best[1])]
+                # The first measurement is the start: its spread is the start uncertainty.
+                track.start(t_s, m.p_world, math.sqrt(float(np.trace(m.covariance_world)) / 3.0))
+                track.status = TrackStatus.TRACKING
+                measured[track.spec.name] = m
+                claimed.add(best[1])
+        for track in self._tracks:
+            if track.filter is None or track.spec.name in measured:
+                continue
+            if track.status is TrackStatus.LOST:
+                continue
+            if t_s - track.last_seen_s > self.settings.lost_timeout_s:
+                # Freeze where the target was last predicted, at rest: the loop holds on it.
+                current = track.state()
+                assert current is not None
+                track.frozen = replace(current, v_world=np.zeros(3))
+                track.status = TrackStatus.LOST
+            else:
+                track.status = TrackStatus.COASTING
+        for track in self._tracks:
+            if track.filter is not None and track.frozen is None:
+                track.orientation.update(track.filter.v_world)
+        return self._answer(t_s, measured, kept)
+
+    def _answer(self, t_s: float, measured: dict[str, Measurement], kept: tuple[Detection, ...]) -> TrackerUpdate:
+        dt, steps = self.plan.controller.dt_s, self.plan.controller.horizon_steps
+        estimates: list[TargetState] = []
+        predictions: dict[str, TargetPrediction] = {}
+        for track in self._tracks:
+            state = track.state()
+            if state is None:
+                continue
+            estimates.append(state)
+            if track.frozen is not None or track.filter is None:
+                pred = TargetPrediction.constant_velocity(state, dt, steps)
+                predictions[state.name] = replace(pred, covariance=state.covariance)
+                continue
+            p, v = track.filter.predict_ahead(dt, steps)
+            predictions[state.name] = TargetPrediction(
+                name=state.name, p_world=p, v_world=v,
+                R_wt=np.repeat(state.R_wt[None, :, :], steps + 1, axis=0),
+                covariance=state.covariance)
+        status = {tr.spec.name: tr.status for tr in self._tracks}
+        return TrackerUpdate(t_s, tuple(estimates), predictions, status, measured, kept)
