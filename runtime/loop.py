@@ -123,6 +123,27 @@ class TruthEstimator:
         return Estimate(states, preds)
 
 
+class ImageEstimator:
+    """Perception from images: the perception camera's RGB-D frame, a detector, then the tracker.
+
+    ``detector`` has ``detect(frame) -> list[Detection]`` and ``tracker`` has
+    ``update(t_s, frame, detections)`` returning a ``runtime.perception.TrackerUpdate``; a target
+    that is LOST or never seen makes the loop hold.
+    """
+
+    def __init__(self, detector: Any, tracker: Any) -> None:
+        self.detector = detector
+        self.tracker = tracker
+
+    def estimate(self, t_s: float, source: Source, vehicle: VehicleState) -> Estimate:
+        """Detect and track in the perception camera's frame at plan time ``t_s``."""
+        frame = source.render_perception()
+        detections = tuple(self.detector.detect(frame))
+        upd = self.tracker.update(t_s, frame, detections)
+        return Estimate(tuple(upd.estimates), dict(upd.predictions), lost=tuple(upd.unusable),
+                        detections=tuple(upd.detections) or detections, perception_frame=frame)
+
+
 @dataclass(frozen=True)
 class FrameEvent:
     """A cine frame rendered between ticks (for the preview video), with the truth at its time."""
@@ -293,6 +314,7 @@ __all__ = [
     'Estimate',
     'Estimator',
     'FrameEvent',
+    'ImageEstimator',
     'Loop',
     'LoopError',
     'Pacing',

@@ -6,6 +6,7 @@ import json
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from runtime.report.errors import ReportError
 from runtime.report.html import write_html
@@ -34,11 +35,12 @@ class ReportPaths:
 
 def write_report(plan: Plan, ticks: Sequence[Tick], out_dir: Path | str, video: bool = True,
                  preview: Path | None = None, keyframes: Sequence[tuple[str, float, Path]] | None = None,
-                 note: str = '') -> ReportPaths:
+                 note: str = '', run_info: dict[str, Any] | None = None) -> ReportPaths:
     """Write the report of ``ticks`` into ``out_dir``.
 
     The preview video and key frames come from the ticks' cine frames (replay) unless the
     caller already recorded them while flying (dry-run passes ``preview`` and ``keyframes``).
+    ``run_info`` (wall time, seed, ...) is stored under ``run`` in summary.json.
     """
     out = Path(out_dir)
     try:
@@ -51,6 +53,8 @@ def write_report(plan: Plan, ticks: Sequence[Tick], out_dir: Path | str, video: 
         raise ReportError(msg)
     ser = build_series(plan, ticks)
     summary = summarize_series(plan, ser)
+    if run_info is not None:
+        summary['run'] = run_info
     summary_path = out / 'summary.json'
     summary_path.write_text(json.dumps(summary, indent=1, allow_nan=False) + '\n', encoding='utf-8')
     plots = write_plots(plan, ser, out)

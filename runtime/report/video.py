@@ -213,6 +213,7 @@ class PreviewRecorder:
         self.keyframes = KeyFrames(plan, self.out_dir)
         self._video = video
         self._writer: VideoWriter | None = None
+        self._closed = False
 
     def __call__(self, event: ViewAt) -> None:
         """Annotate and record one frame (anything with the fields of :class:`ViewAt`)."""
@@ -226,8 +227,10 @@ class PreviewRecorder:
     def close(self) -> Path | None:
         """Finish the video; returns its path, or None when no frame was written."""
         if self._writer is None:
-            return None
-        self._writer.close()
+            return self.video_path if self._closed else None
+        writer, self._writer = self._writer, None
+        self._closed = True
+        writer.close()
         return self.video_path
 
 

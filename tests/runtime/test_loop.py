@@ -251,3 +251,43 @@ def test_truth_estimator_needs_ground_truth():
     loop, _ = make_loop(sim=Blind())
     with pytest.raises(LoopError, match='no ground truth'):
         loop.run()
+
+
+class FakeDetector:
+    def __init__(self) -> None:
+        self.frames = 0
+
+    def detect(self, frame):
+        self.frames += 1
+        return []
+
+
+@dataclass
+class FakeUpdate:
+    estimates: tuple
+    predictions: dict
+    unusable: tuple
+    detections: tuple = ()
+
+
+class FakeTracker:
+    """Tracks the truth it is given, and reports the actor LOST from 0.6 s on."""
+
+    def __init__(self, sim) -> None:
+        self.sim = sim
+
+    def update(self, t_s, frame, detections):
+        states = self.sim.targets()
+        preds = {s.name: TargetPrediction.constant_velocity(s, 0.3, 5) for s in states}
+        return FakeUpdate(states, preds, ('actor',) if t_s >= 0.6 else ())
+
+
+def test_image_estimator_feeds_perception_frames_and_holds_when_the_tracker_loses_the_target():
+    from runtime.loop import ImageEstimator
+
+    sim, det, ll = FakeSim(), FakeDetector(), FakeLowLevel()
+    loop, _ = make_loop(sim=sim, lowlevel=ll, estimator=ImageEstimator(det, FakeTracker(sim)))
+    ticks = loop.run()
+    assert det.frames == 5
+    assert all(tk.perception_frame is not None for tk in ticks)
+    assert [e[0] for e in ll.events] == ['replan', 'replan', 'hold', 'hold', 'hold']
