@@ -1,0 +1,3 @@
+# Every detection made at one control tick.
+std_msgs/Header header
+Detection[] detections

@@ -1,0 +1,3 @@
+# Every target at one instant (estimates or ground truth), header.frame_id = world.
+std_msgs/Header header
+TargetEstimate[] targets

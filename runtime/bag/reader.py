@@ -1,0 +1,418 @@
+"""Reading a flight back from a bag (ROS 1 or ROS 2, ours or foreign) as Ticks, tolerating damage.
+
+Topics are found by *role* (odometry, lens, cine image, …); :class:`TopicMap` maps roles to a
+foreign bag's topics and says how to read its conventions (ENU or NED odometry).  What cannot
+be read is listed in :attr:`Flight.problems` (one line each: what and where) and counted,
+never raised: a replay scores what there is.
+"""
+
+from __future__ import annotations
+
+import math
+import shutil
+import tempfile
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from rosbags.highlevel import AnyReader, AnyReaderError
+from rosbags.rosbag1 import ReaderError as Reader1Error
+from rosbags.rosbag2 import ReaderError as Reader2Error
+from rosbags.serde import SerdeError
+from rosbags.typesys import TypesysError
+
+from runtime.bag import messages as m
+from runtime.bag.errors import BagError
+from runtime.bag.recovery import Recovered, recover
+from runtime.frame import CameraFrame
+from runtime.state import VehicleState
+from runtime.tick import SolveSummary, Tick
+
+#: Role → topic of a shotlang recording.
+DEFAULT_TOPICS: dict[str, str] = {
+    'script': '/shot/script',
+    'plan': '/shot/plan',
+    'sequence': '/sequence',
+    'odom': '/drone/odom',
+    'tf': '/tf',
+    'tf_static': '/tf_static',
+    'lens': '/lens',
+    'mpc_status': '/mpc/status',
+    'mpc_plan': '/mpc/plan',
+    'targets_truth': '/targets/truth',
+    'targets_est': '/targets/estimates',
+    'detections': '/perception/detections',
+    'setpoints': '/drone/setpoints',
+    'cine_image': '/cine/image',
+    'cine_info': '/cine/camera_info',
+    'cine_depth': '/cine/depth',
+    'perception_color': '/perception/color',
+    'perception_depth': '/perception/depth',
+    'perception_info': '/perception/camera_info',
+}
+
+#: A flight recorded with MAVROS and a RealSense on a forward-looking mount.
+MAVROS_REALSENSE: dict[str, str] = {
+    'odom': '/mavros/local_position/odom',
+    'perception_color': '/camera/color/image_raw',
+    'perception_depth': '/camera/aligned_depth_to_color/image_raw',
+    'perception_info': '/camera/color/camera_info',
+}
+
+_IMAGE_ROLES = frozenset({'cine_image', 'cine_depth', 'perception_color', 'perception_depth'})
+
+#: Rotation of world ENU from world NED, and of body FLU from body FRD (both are their own inverse).
+NED_TO_ENU = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])
+FRD_TO_FLU = np.diag([1.0, -1.0, -1.0])
+
+
+@dataclass(frozen=True)
+class TopicMap:
+    """Where each role's topic is in a bag and the conventions of its odometry."""
+
+    #: Role → topic overrides (see :data:`DEFAULT_TOPICS` for the roles).
+    topics: dict[str, str] = field(default_factory=dict)
+    #: 'enu' (ROS REP 103, MAVROS) or 'ned' (odometry in NED world with an FRD body).
+    odom_frame: Literal['enu', 'ned'] = 'enu'
+    #: Camera pitch below the body's forward axis (rad, positive down) when the bag has no gimbal tf.
+    camera_pitch_rad: float = 0.0
+
+    def topic(self, role: str) -> str:
+        """The topic of ``role``."""
+        return self.topics.get(role, DEFAULT_TOPICS[role])
+
+    @staticmethod
+    def parse(items: Iterable[str]) -> TopicMap:
+        """From ``role=/topic`` strings, plus ``preset=mavros-realsense``, ``odom_frame=ned``, ``camera_pitch_deg=X``."""
+        topics: dict[str, str] = {}
+        odom_frame: Literal['enu', 'ned'] = 'enu'
+        pitch = 0.0
+        for item in items:
+            role, sep, value = item.partition('=')
+            role, value = role.strip(), value.strip()
+            if not sep or not value:
+                msg = f'topic map entry {item!r}: expected role=/topic'
+                raise BagError(msg)
+            if role == 'preset':
+                if value != 'mavros-realsense':
+                    msg = f'unknown topic map preset {value!r} (known: mavros-realsense)'
+                    raise BagError(msg)
+                topics.update(MAVROS_REALSENSE)
+            elif role == 'odom_frame':
+                if value not in ('enu', 'ned'):
+                    msg = f'odom_frame {value!r}: expected enu or ned'
+                    raise BagError(msg)
+                odom_frame = value  # type: ignore[assignment]
+            elif role == 'camera_pitch_deg':
+                try:
+                    pitch = math.radians(float(value))
+                except ValueError:
+                    msg = f'camera_pitch_deg {value!r}: expected a number of degrees'
+                    raise BagError(msg) from None
+            elif role in DEFAULT_TOPICS:
+                topics[role] = value
+            else:
+                msg = f'unknown topic map role {role!r} (known: {", ".join(sorted(DEFAULT_TOPICS))})'
+                raise BagError(msg)
+        return TopicMap(topics, odom_frame, pitch)
+
+
+@dataclass
+class Flight:
+    """A recorded flight as read back: ticks, the stored script and plan, and what went wrong."""
+
+    path: Path
+    ticks: list[Tick]
+    script_text: str
+    plan_json: str
+    #: Stamp of plan time 0 (ns).
+    t0_ns: int
+    #: One line per problem: what and where.
+    problems: list[str]
+    #: Messages that could not be read (corrupt, unknown type) and bytes lost to damage.
+    skipped_messages: int = 0
+    skipped_bytes: int = 0
+    #: Messages read per topic.
+    counts: dict[str, int] = field(default_factory=dict)
+    recovered: Recovered | None = None
+
+
+class _Series:
+    """Messages of one role sorted by stamp, with nearest-stamp lookup."""
+
+    def __init__(self, items: list[tuple[int, Any]]) -> None:
+        items.sort(key=lambda x: x[0])
+        self.stamps = np.array([s for s, _ in items], dtype=np.int64)
+        self.msgs = [msg for _, msg in items]
+
+    def __len__(self) -> int:
+        return len(self.msgs)
+
+    def nearest(self, stamp_ns: int, tol_ns: int) -> Any | None:
+        if not self.msgs:
+            return None
+        i = int(np.searchsorted(self.stamps, stamp_ns))
+        best = None
+        for j in (i - 1, i):
+            if 0 <= j < len(self.msgs) and abs(int(self.stamps[j]) - stamp_ns) <= tol_ns:
+                if best is None or abs(int(self.stamps[j]) - stamp_ns) < abs(int(self.stamps[best]) - stamp_ns):
+                    best = j
+        return self.msgs[best] if best is not None else None
+
+
+def _header_stamp(msg: Any, fallback: int) -> int:
+    hdr = getattr(msg, 'header', None)
+    if hdr is not None:
+        ns = m.stamp_ns_of(hdr.stamp)
+        if ns > 0:
+            return ns
+    return fallback
+
+
+def _open(path: Path, problems: list[str]) -> tuple[AnyReader, Path, Recovered | None, Path | None]:
+    """AnyReader on ``path``; an unclosed or truncated bag is recovered into a temporary copy first."""
+    target = path
+    if path.is_dir() and path.suffix == '.bag':  # AnyReader would take the directory for ROS 1
+        files = sorted([*path.glob('*.mcap'), *path.glob('*.db3')])
+        if files and (path / 'metadata.yaml').exists():
+            target = files[0]
+    try:
+        reader = AnyReader([target])
+        reader.open()
+        return reader, target, None, None
+    except FileNotFoundError as err:
+        if not path.exists():
+            msg = f'{path}: no such bag'
+            raise BagError(msg) from None
+        first_error = str(err)
+    except (AnyReaderError, Reader1Error, Reader2Error, TypesysError, ValueError, KeyError, OSError) as err:
+        first_error = str(err)
+    if path.suffix == '.bag' and path.is_file():
+        msg = f'{path}: unreadable ROS 1 bag: {first_error}'
+        raise BagError(msg)
+    tmp = Path(tempfile.mkdtemp(prefix='shotlang-recovered-'))
+    try:
+        rec = recover(path, tmp / 'bag')
+    except BagError as err:
+        shutil.rmtree(tmp, ignore_errors=True)
+        msg = f'{path}: unreadable bag ({first_error}); {err}'
+        raise BagError(msg) from None
+    why = f', {rec.reason}' if rec.reason else ''
+    problems.append(f'{path}: bag was not closed or is truncated ({first_error.rstrip(".")}{why}); '
+                    f'recovered {rec.messages} messages, {rec.bytes_skipped} of {rec.bytes_total} bytes unusable')
+    try:
+        reader = AnyReader([rec.path])
+        reader.open()
+    except (AnyReaderError, Reader2Error, TypesysError) as err:
+        shutil.rmtree(tmp, ignore_errors=True)
+        msg = f'{path}: recovered copy is unreadable too: {err}'
+        raise BagError(msg) from None
+    return reader, rec.path, rec, tmp
+
+
+def read_flight(path: str | Path, topic_map: TopicMap | None = None, dt_s: float | None = None,
+                frames: bool = True, initial_lens: tuple[float, float, float] | None = None) -> Flight:
+    """Read the flight in the bag at ``path`` as Ticks (see module doc).
+
+    ``dt_s`` spaces the ticks of a bag with no /sequence or /mpc/status (foreign bags; default
+    0.1 s); ``initial_lens`` (f m, F m, A) stands in for a bag with no lens topic; ``frames``
+    False skips the images (faster when only the states are scored).
+    """
+    path = Path(path)
+    tmap = topic_map or TopicMap()
+    problems: list[str] = []
+    reader, _target, recovered, tmp = _open(path, problems)
+    try:
+        return _read(reader, path, tmap, dt_s, frames, initial_lens, problems, recovered)
+    finally:
+        reader.close()
+        if tmp is not None:
+            shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _read(reader: AnyReader, path: Path, tmap: TopicMap, dt_s: float | None, frames: bool,
+          initial_lens: tuple[float, float, float] | None, problems: list[str],
+          recovered: Recovered | None) -> Flight:
+    roles = {role: tmap.topic(role) for role in DEFAULT_TOPICS}
+    by_topic = {c.topic: c for c in reader.connections}
+    wanted = {}
+    for role, topic in roles.items():
+        if role in _IMAGE_ROLES and not frames:
+            continue
+        conn = by_topic.get(topic)
+        if conn is None:
+            continue
+        if conn.msgtype not in reader.typestore.fielddefs:
+            problems.append(f'{path}: topic {topic} has type {conn.msgtype!r} without a definition; skipped')
+            continue
+        wanted[conn.topic] = role
+    conns = [c for c in reader.connections if c.topic in wanted]
+    raw: dict[str, list[tuple[int, Any]]] = {role: [] for role in DEFAULT_TOPICS}
+    skipped = 0
+    bad: dict[str, str] = {}
+    try:
+        for conn, log_ns, data in reader.messages(connections=conns):
+            role = wanted[conn.topic]
+            try:
+                msg = reader.deserialize(data, conn.msgtype)
+            except (AnyReaderError, SerdeError, ValueError, IndexError, KeyError, AssertionError) as err:
+                skipped += 1
+                bad.setdefault(conn.topic, str(err) or type(err).__name__)
+                continue
+            raw[role].append((_header_stamp(msg, log_ns), msg))
+    except (AnyReaderError, Reader1Error, Reader2Error, SerdeError, ValueError, OSError) as err:
+        problems.append(f'{path}: reading stopped early: {err}')
+    for topic, err in bad.items():
+        problems.append(f'{path}: topic {topic}: unreadable messages skipped ({err})')
+    series = {role: _Series(items) for role, items in raw.items()}
+    counts = {roles[r]: len(s) for r, s in series.items() if len(s)}
+    script = series['script'].msgs[0].data if len(series['script']) else ''
+    plan_json = series['plan'].msgs[0].data if len(series['plan']) else ''
+    ticks, t0_ns = _ticks(series, tmap, dt_s, initial_lens, problems, path, roles)
+    return Flight(path=path, ticks=ticks, script_text=script, plan_json=plan_json, t0_ns=t0_ns, problems=problems,
+                  skipped_messages=skipped, skipped_bytes=recovered.bytes_skipped if recovered else 0, counts=counts,
+                  recovered=recovered)
+
+
+def _vehicle_pose(odom: Any, tmap: TopicMap) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(p_world, R_world_body (FLU), v_world) of an Odometry, converted to ENU/FLU."""
+    p = m.xyz(odom.pose.pose.position)
+    R = m.rotation(odom.pose.pose.orientation)
+    v_body = m.xyz(odom.twist.twist.linear)
+    if tmap.odom_frame == 'ned':
+        p = NED_TO_ENU @ p
+        R = NED_TO_ENU @ R @ FRD_TO_FLU
+        v_body = FRD_TO_FLU @ v_body
+    return p, R, R @ v_body
+
+
+def _gimbal_rotations(series: _Series, frames_of_interest: Sequence[str]) -> dict[str, _Series]:
+    """Per child frame, its transform messages out of /tf (only the frames asked for)."""
+    out: dict[str, list[tuple[int, Any]]] = {f: [] for f in frames_of_interest}
+    for stamp_ns, msg in zip(series.stamps, series.msgs, strict=True):
+        for tf in msg.transforms:
+            if tf.child_frame_id in out:
+                out[tf.child_frame_id].append((int(stamp_ns), tf.transform))
+    return {k: _Series(v) for k, v in out.items()}
+
+
+def _tick_stamps(series: dict[str, _Series], dt_s: float) -> tuple[np.ndarray, str]:
+    for role in ('sequence', 'mpc_status'):
+        if len(series[role]):
+            return series[role].stamps, role
+    odom = series['odom']
+    if not len(odom):
+        return np.zeros(0, dtype=np.int64), ''
+    step = round(dt_s * 1e9)
+    picked, next_ns = [], int(odom.stamps[0])
+    for s in odom.stamps:
+        if int(s) >= next_ns:
+            picked.append(int(s))
+            next_ns = int(s) + step - step // 10  # a tenth of slack for jittery clocks
+    return np.array(picked, dtype=np.int64), 'odom'
+
+
+def _ticks(series: dict[str, _Series], tmap: TopicMap, dt_s: float | None,
+           initial_lens: tuple[float, float, float] | None, problems: list[str], path: Path,
+           roles: dict[str, str]) -> tuple[list[Tick], int]:
+    dt = dt_s or 0.1
+    stamps, clock = _tick_stamps(series, dt)
+    if not len(stamps):
+        problems.append(f'{path}: no odometry on {roles["odom"]} and no /sequence: nothing to replay')
+        return [], 0
+    if len(series['plan']):
+        t0_ns = int(series['plan'].stamps[0])
+    else:
+        t0_ns = int(stamps[0])
+    if clock != 'sequence' and len(series['sequence']) == 0 and clock == 'odom':
+        problems.append(f'{path}: no {roles["sequence"]}: ticks every {dt:g} s of {roles["odom"]}')
+    tol = round(0.5 * dt * 1e9) if clock == 'odom' else round(0.05e9)
+    if len(series['sequence']) > 1:
+        tol = max(1, int(np.min(np.diff(series['sequence'].stamps))) // 2)
+    if not len(series['odom']):
+        problems.append(f'{path}: topic {roles["odom"]} missing: vehicle states unknown, ticks dropped')
+        return [], t0_ns
+    if not len(series['lens']):
+        f, F, A = initial_lens or (math.nan, math.nan, math.nan)
+        problems.append(f'{path}: topic {roles["lens"]} missing: lens taken as fixed at f={f * 1e3:g} mm, '
+                        f'F={F:g} m, A=f/{A:g}')
+    tfs = _gimbal_rotations(series['tf'], (m.DRONE, m.GIMBAL))
+    static = {}
+    for msg in series['tf_static'].msgs:
+        for tf in msg.transforms:
+            static[tf.child_frame_id] = tf.transform
+    R_pitch = np.array([[math.cos(tmap.camera_pitch_rad), 0.0, math.sin(tmap.camera_pitch_rad)], [0.0, 1.0, 0.0],
+                        [-math.sin(tmap.camera_pitch_rad), 0.0, math.cos(tmap.camera_pitch_rad)]])
+    odom_tol = max(tol, round(0.5 * dt * 1e9))
+    ticks: list[Tick] = []
+    dropped = 0
+    for stamp_ns in (int(s) for s in stamps):
+        odom = series['odom'].nearest(stamp_ns, odom_tol)
+        if odom is None:
+            dropped += 1
+            continue
+        p, R_wb, v = _vehicle_pose(odom, tmap)
+        gimbal = tfs[m.GIMBAL].nearest(stamp_ns, tol)
+        R_wc = R_wb @ m.rotation(gimbal.rotation) if gimbal is not None else R_wb @ R_pitch
+        lens = series['lens'].nearest(stamp_ns, odom_tol)
+        if lens is not None:
+            f, F, A = float(lens.focal_length_m), float(lens.focus_distance_m), float(lens.aperture_fnum)
+        else:
+            f, F, A = initial_lens or (math.nan, math.nan, math.nan)
+        t_s = (stamp_ns - t0_ns) * 1e-9
+        vehicle = VehicleState(t_s=t_s, p_world=p, v_world=v, R_wc=R_wc, focal_length_m=f, focus_distance_m=F,
+                               aperture_fnum=A)
+        seq = series['sequence'].nearest(stamp_ns, tol)
+        status = series['mpc_status'].nearest(stamp_ns, tol)
+        solve: SolveSummary | None = (m.solve_summary(status, series['mpc_plan'].nearest(stamp_ns, tol))
+                                      if status is not None else None)
+        truth = series['targets_truth'].nearest(stamp_ns, tol)
+        est = series['targets_est'].nearest(stamp_ns, tol)
+        dets = series['detections'].nearest(stamp_ns, tol)
+        sps = series['setpoints'].nearest(stamp_ns, tol)
+        frame_tol = max(tol, round(0.5 * dt * 1e9))
+        cine = _frame(series, 'cine', stamp_ns, frame_tol, t0_ns, vehicle, static.get(m.CINE_OPTICAL))
+        perc = _frame(series, 'perception', stamp_ns, frame_tol, t0_ns, vehicle, static.get(m.PERCEPTION_OPTICAL))
+        ticks.append(Tick(
+            t_s=t_s, segment=seq.name if seq is not None else '', vehicle=vehicle,
+            targets_true=m.targets_of(truth) if truth is not None else (),
+            targets_est=m.targets_of(est) if est is not None else (),
+            solve=solve, detections=m.detections_of(dets) if dets is not None else (),
+            cine_frame=cine, perception_frame=perc,
+            setpoints=m.setpoints_of(sps, t0_ns) if sps is not None else (),
+        ))
+    if dropped:
+        problems.append(f'{path}: {dropped} of {len(stamps)} ticks dropped: no odometry on {roles["odom"]} near them')
+    return ticks, t0_ns
+
+
+def _frame(series: dict[str, _Series], camera: str, stamp_ns: int, tol_ns: int, t0_ns: int, vehicle: VehicleState,
+           mount: Any | None) -> CameraFrame | None:
+    """The camera's image nearest the tick, with its depth and K, posed from the vehicle and the mount."""
+    color_role, depth_role, info_role = ((('cine_image', 'cine_depth', 'cine_info')) if camera == 'cine'
+                                         else ('perception_color', 'perception_depth', 'perception_info'))
+    images = series[color_role]
+    if not len(images):
+        return None
+    i = int(np.searchsorted(images.stamps, stamp_ns))
+    cands = [j for j in (i - 1, i) if 0 <= j < len(images) and abs(int(images.stamps[j]) - stamp_ns) <= tol_ns]
+    if not cands:
+        return None
+    j = min(cands, key=lambda k: abs(int(images.stamps[k]) - stamp_ns))
+    img_ns = int(images.stamps[j])
+    try:
+        rgb = m.rgb_of(images.msgs[j])
+        depth_msg = series[depth_role].nearest(img_ns, 1_000_000)
+        depth = m.depth_of(depth_msg) if depth_msg is not None else None
+    except BagError:
+        return None
+    info = series[info_role].nearest(img_ns, tol_ns)
+    K = m.K_of(info) if info is not None else np.full((3, 3), np.nan)
+    R_wc, p = vehicle.R_wc, vehicle.p_world
+    if mount is not None:
+        R_g_opt = m.rotation(mount.rotation)
+        R_wc = vehicle.R_wc @ R_g_opt @ m.BODY_TO_OPTICAL
+        p = vehicle.p_world + vehicle.R_wc @ m.xyz(mount.translation)
+    return m.frame_of(rgb, depth, K, (img_ns - t0_ns) * 1e-9, camera, R_wc, p)
