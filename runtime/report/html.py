@@ -70,6 +70,11 @@ def metrics_tables(block: dict[str, Any]) -> str:
         rows2.append(('focal length (mm)', block['focal_length']['mean_abs_mm'], block['focal_length']['max_abs_mm'], ''))
     if rows2:
         parts.append(_table(['error', 'mean |error|', 'max |error|', ''], rows2))
+    tg = block.get('targets', {})
+    if tg:
+        parts.append(_table(['target', 'centre in frame (%)', 'image height mean (px)', 'min (px)', 'max (px)'],
+                            [(k, _pct(v['in_frame_fraction']), v['image_height_mean_px'], v['image_height_min_px'],
+                              v['image_height_max_px']) for k, v in tg.items()]))
     cl = block.get('clearance', {})
     sv = block.get('solver', {})
     parts.append(_table(

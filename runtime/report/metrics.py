@@ -83,6 +83,21 @@ def _block(plan: Plan, ser: Series, m: NDArray[np.bool_]) -> dict[str, Any]:
     if np.isfinite(ser.focal_length_des_m[m]).any():
         s = _abs_stats((ser.focal_length_m - ser.focal_length_des_m)[m], 1e3)
         focal = {'mean_abs_mm': s['mean'], 'max_abs_mm': s['max']}
+    targets: dict[str, Any] = {}
+    for name, uv in ser.target_uv_px.items():
+        known = m & np.isfinite(ser.target_depth_m[name])
+        if not known.any():
+            continue
+        u, v, z = uv[known, 0], uv[known, 1], ser.target_depth_m[name][known]
+        inside = (z > 0) & (u >= 0) & (u < cam.image_width_px) & (v >= 0) & (v < cam.image_height_px)
+        h = ser.target_image_height_px[name][known]
+        h = h[np.isfinite(h)]
+        targets[name] = {
+            'in_frame_fraction': float(inside.mean()),
+            'image_height_mean_px': _num(float(h.mean())) if h.size else None,
+            'image_height_min_px': _num(float(h.min())) if h.size else None,
+            'image_height_max_px': _num(float(h.max())) if h.size else None,
+        }
     clearance = {
         'min_obstacle_m': _nanmin(ser.min_obstacle_distance_m[m]),
         'min_target_m': _nanmin(ser.min_target_distance_m[m]),
@@ -109,6 +124,7 @@ def _block(plan: Plan, ser: Series, m: NDArray[np.bool_]) -> dict[str, Any]:
         'dof': dof,
         'view': view,
         'focal_length': focal,
+        'targets': targets,
         'clearance': clearance,
         'solver': solver,
     }

@@ -107,6 +107,22 @@ def plot_focal_and_distance(plan: Plan, ser: Series, path: Path) -> Path:
     return _finish(fig, path)
 
 
+def plot_image_heights(plan: Plan, ser: Series, path: Path) -> Path | None:
+    """Image height of each target (px) over time: constant through a dolly zoom."""
+    known = {k: h for k, h in ser.target_image_height_px.items() if np.isfinite(h).any()}
+    if not known:
+        return None
+    fig, ax = plt.subplots(figsize=(8, 3.2))
+    for j, (name, h) in enumerate(known.items()):
+        ax.plot(ser.t_s, h, color=COLORS[j % len(COLORS)], label=name)
+    ax.set_ylim(0, plan.camera.image_height_px * 1.05)
+    ax.set_ylabel('image height (px)')
+    ax.set_xlabel('t (s)')
+    ax.legend(fontsize=7)
+    _switches(ax, plan, ser)
+    return _finish(fig, path)
+
+
 def plot_intrinsics(plan: Plan, ser: Series, path: Path) -> Path:
     """Focal length (mm), focus distance (m) and aperture (f-number) over time, with their limits."""
     fig, axes = plt.subplots(3, 1, figsize=(8, 6), sharex=True)
@@ -234,6 +250,7 @@ FIGURES = (
     ('image_positions.png', 'Image positions vs desired', plot_image_positions),
     ('depth_of_field.png', 'Depth of field vs desired, with target distances', plot_depth_of_field),
     ('focal_distance.png', 'Focal length and distance vs desired', plot_focal_and_distance),
+    ('image_heights.png', 'Target image heights', plot_image_heights),
     ('intrinsics.png', 'Intrinsics over time', plot_intrinsics),
     ('trajectory_top.png', 'Drone trajectory, top view', plot_trajectory_top),
     ('trajectory_3d.png', 'Drone trajectory, 3D', plot_trajectory_3d),
@@ -259,6 +276,7 @@ __all__ = [
     'plot_cost_terms',
     'plot_depth_of_field',
     'plot_focal_and_distance',
+    'plot_image_heights',
     'plot_image_positions',
     'plot_intrinsics',
     'plot_solver',

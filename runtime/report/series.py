@@ -67,6 +67,11 @@ class Series:
     far_des_m: Array
     target_distance_m: dict[str, Array]
     target_p_world: dict[str, Array]  # (n, 3), NaN when unknown
+    #: Target centre in the image (n, 2) px and its depth (n,) m; NaN when unknown.
+    target_uv_px: dict[str, Array]
+    target_depth_m: dict[str, Array]
+    #: Image height of each target (px): |v(top) − v(bottom)| of its box's top and bottom points.
+    target_image_height_px: dict[str, Array]
     points: dict[str, PointSeries]
     views: dict[str, ViewSeries]
     min_obstacle_distance_m: Array
@@ -129,6 +134,9 @@ def build_series(plan: Plan, ticks: Sequence[Tick]) -> Series:
         near_m=_nan(n), far_m=_nan(n), near_des_m=_nan(n), far_des_m=_nan(n),
         target_distance_m={name: _nan(n) for name in target_names},
         target_p_world={name: np.full((n, 3), np.nan) for name in target_names},
+        target_uv_px={name: np.full((n, 2), np.nan) for name in target_names},
+        target_depth_m={name: _nan(n) for name in target_names},
+        target_image_height_px={name: _nan(n) for name in target_names},
         points={k: PointSeries(_nan(n), _nan(n), _nan(n), _nan(n), _nan(n)) for k in point_keys},
         views={k: ViewSeries(_nan(n), _nan(n), _nan(n)) for k in view_keys},
         min_obstacle_distance_m=_nan(n),
@@ -154,6 +162,19 @@ def build_series(plan: Plan, ticks: Sequence[Tick]) -> Series:
         env = Env(variables=seg.variables(tk.t_s), distance=lambda name, d=dist: d.get(name, math.nan))
         _fill_optics(ser, i, seg, env, veh.focal_length_m, veh.focus_distance_m, veh.aperture_fnum, coc)
         K = optics.calibration_matrix(cam, veh.focal_length_m)
+        for spec in plan.targets:
+            if spec.name not in targets:
+                continue
+            s = targets[spec.name]
+            p_t, R_t = np.asarray(s.p_world, dtype=float), np.asarray(s.R_wt, dtype=float)
+            u, v, z = optics.project(p_t, p_cam, veh.R_wc, K)
+            ser.target_uv_px[spec.name][i] = (float(u), float(v))
+            ser.target_depth_m[spec.name][i] = float(z)
+            half = np.array([0.0, 0.0, 0.5 * spec.height_m])
+            _, v_top, z_top = optics.project(p_t + R_t @ half, p_cam, veh.R_wc, K)
+            _, v_bot, z_bot = optics.project(p_t - R_t @ half, p_cam, veh.R_wc, K)
+            if z_top > 0 and z_bot > 0:
+                ser.target_image_height_px[spec.name][i] = abs(float(v_bot) - float(v_top))
         for ft in seg.frame:
             if ft.target not in targets:
                 continue

@@ -140,3 +140,19 @@ def test_summary_is_plain_json():
     plan = dolly_zoom_plan()
     text = json.dumps(summarize(plan, [tick(12.0, 'dolly-zoom', vehicle(12.0, F_m=20.0))]), allow_nan=False)
     assert '"shot": "dolly-zoom"' in text
+
+
+def test_target_image_height_follows_focal_length_over_distance():
+    # The 1.8 m person 10 m away at f = 35 mm is fy·1.8/10 = 1414.14 · 0.18 = 254.5 px high;
+    # at 20 m and 70 mm it has the same height (the dolly zoom).
+    ticks = [tick(0.0, 'cowboy-shot'), tick(0.3, 'cowboy-shot', vehicle(0.3, p=(0.0, -20.0, 0.9), f_m=0.070))]
+    tg = summarize(cowboy_shot_plan(), ticks)['sequences'][0]['targets']['actor']
+    assert tg['image_height_min_px'] == pytest.approx(254.545, abs=1e-2)
+    assert tg['image_height_max_px'] == pytest.approx(254.545, abs=1e-2)
+
+
+def test_target_in_frame_fraction_counts_the_centre_inside_the_image():
+    aside = vehicle(0.0, yaw_rad=math.pi / 2 + 0.5)  # 28.6 deg left: the centre leaves the 37.5 deg-wide view
+    ticks = [tick(0.0, 'cowboy-shot'), tick(0.3, 'cowboy-shot', aside)]
+    tg = summarize(cowboy_shot_plan(), ticks)['sequences'][0]['targets']['actor']
+    assert tg['in_frame_fraction'] == pytest.approx(0.5)
