@@ -1,0 +1,226 @@
+"""The CineMPC controller: one solve per tick over the plan, warm-started, with a safe fallback."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from runtime import optics
+from runtime.mpc import dynamics as dyn
+from runtime.mpc.errors import MpcError
+from runtime.mpc.problem import Problem, bounds, build_problem, occluders, occlusion_pairs, pack, unpack
+from runtime.mpc.result import COST_TERMS, MpcResult, SolveStatus
+from runtime.mpc.solvers import SOLVERS, SolverPath
+from runtime.state import TargetPrediction, VehicleState
+from shotlang.plan import Plan
+
+#: Largest constraint violation accepted in a returned solution (scaled constraint units).
+FEASIBILITY_TOL = 1e-4
+
+
+class Controller:
+    """Builds the NLPs of a plan once, then solves one per tick (``step``)."""
+
+    def __init__(self, plan: Plan, solver: str | None = None) -> None:
+        """Build one parametrised problem and solver per window of segments a horizon can span."""
+        if not plan.segments:
+            msg = f'plan {plan.name!r} has no segments'
+            raise MpcError(msg)
+        self.plan = plan
+        self.solver = solver if solver is not None else plan.controller.solver
+        if self.solver not in SOLVERS:
+            msg = f'unknown solver {self.solver!r}, expected one of {SOLVERS!r}'
+            raise MpcError(msg)
+        self.N = plan.controller.horizon_steps
+        self.dt = plan.controller.dt_s
+        if self.N < 1 or self.dt <= 0:
+            msg = f'controller needs horizon_steps >= 1 and dt_s > 0, got {self.N!r} and {self.dt!r}'
+            raise MpcError(msg)
+        self._occluders = occluders(plan)
+        self._pairs = occlusion_pairs(plan)
+        self._lbx, self._ubx, self._lbu, self._ubu = bounds(plan)
+        self._window_of: dict[int, tuple[int, ...]] = {}
+        self._problems: dict[tuple[int, ...], Problem] = {}
+        self._paths: dict[tuple[int, ...], SolverPath] = {}
+        last = len(plan.segments) - 1
+        for i, seg in enumerate(plan.segments):
+            j = last if i == last else plan.segment_index_at(seg.t1_s + self.N * self.dt)
+            window = tuple(range(i, max(i, j) + 1))
+            self._window_of[i] = window
+            if window not in self._problems:
+                problem = build_problem(plan, window)
+                self._problems[window] = problem
+                self._paths[window] = SolverPath(problem, self.solver, plan.controller.max_cpu_time_s)
+        self._prev: tuple[float, np.ndarray, np.ndarray] | None = None
+
+    def reset(self) -> None:
+        """Forget the previous solution (the next tick starts cold)."""
+        self._prev = None
+
+    def step(self, t_s: float, vehicle: VehicleState, predictions: Mapping[str, TargetPrediction]) -> MpcResult:
+        """The optimal N-step plan from ``vehicle`` at plan time ``t_s`` (or a fallback, never NaN)."""
+        plan, N, dt = self.plan, self.N, self.dt
+        x_init = dyn.pack_state(vehicle.p_world, vehicle.v_world, vehicle.R_wc, vehicle.focal_length_m,
+                                vehicle.focus_distance_m, vehicle.aperture_fnum)
+        if not np.all(np.isfinite(x_init)):
+            msg = f'vehicle state at t={t_s!r} s is not finite: {x_init!r}'
+            raise MpcError(msg)
+        t_steps = t_s + dt * np.arange(N + 1)
+        seg_idx = [plan.segment_index_at(float(t)) for t in t_steps]
+        window = self._window_of[seg_idx[0]]
+        problem, path = self._problems[window], self._paths[window]
+        masks = np.zeros((N + 1, len(window)))
+        for k, s in enumerate(seg_idx):
+            masks[k, s - window[0]] = 1.0
+        target_p, target_R = self._target_params(predictions)
+        occ = self._occlusion_coefficients(x_init, target_p[0], target_R[0], seg_idx)
+        params = problem.pack_params(t_steps, masks, target_p, target_R, occ)
+
+        X0, U0 = self._initial_guess(t_s, x_init)
+        out = path.solve(pack(X0, U0), params, x_init)
+        w = out.w
+        ok = out.status in (SolveStatus.SUCCESS, SolveStatus.MAX_ITERATIONS) and np.all(np.isfinite(w))
+        if ok:
+            g = np.asarray(problem.constraints(w, params), float).ravel()
+            viol = np.max(np.concatenate([problem.lbg - g, g - problem.ubg, [0.0]]))
+            X, U = unpack(w, N)
+            viol = max(viol, float(np.max(self._lbx - X[1:])), float(np.max(X[1:] - self._ubx)),
+                       float(np.max(self._lbu - U)), float(np.max(U - self._ubu)))
+            ok = bool(np.isfinite(viol) and viol <= FEASIBILITY_TOL)
+        if ok:
+            X, U = unpack(w, N)
+            fallback = False
+        else:
+            X, U = self._fallback_plan(t_s, x_init)
+            w = pack(X, U)
+            fallback = True
+        self._prev = (t_s, X, U)
+        costs = np.asarray(problem.costs(w, params), float)
+        if not np.all(np.isfinite(costs)):
+            costs = np.where(np.isfinite(costs), costs, 0.0)
+        return MpcResult(
+            status=out.status,
+            fallback=fallback,
+            t_s=t_steps,
+            p_world=X[:, dyn.P].copy(),
+            v_world=X[:, dyn.V].copy(),
+            R_wc=np.stack([dyn.rotation_of(x) for x in X]),
+            focal_length_m=X[:, dyn.FOCAL].copy(),
+            focus_distance_m=X[:, dyn.FOCUS].copy(),
+            aperture_fnum=X[:, dyn.APERTURE].copy(),
+            acceleration_world=U[:, dyn.ACC].copy(),
+            omega_body=U[:, dyn.OMEGA].copy(),
+            intrinsic_rates=U[:, dyn.RATES].copy(),
+            cost_terms={key: costs[:, i].copy() for i, key in enumerate(COST_TERMS)},
+            iterations=out.iterations,
+            solve_time_s=out.wall_time_s,
+            solver_message=out.message,
+            segments=tuple(plan.segments[s].name for s in seg_idx),
+        )
+
+    def _target_params(self, predictions: Mapping[str, TargetPrediction]) -> tuple[np.ndarray, np.ndarray]:
+        N = self.N
+        nt = len(self.plan.targets)
+        target_p = np.zeros((N + 1, nt, 3))
+        target_R = np.zeros((N + 1, nt, 3, 3))
+        for i, tgt in enumerate(self.plan.targets):
+            if tgt.name not in predictions:
+                msg = f'no prediction for target {tgt.name!r} (got {sorted(predictions)!r})'
+                raise MpcError(msg)
+            pred = predictions[tgt.name]
+            p, R = np.asarray(pred.p_world, float), np.asarray(pred.R_wt, float)
+            if p.shape != (N + 1, 3) or R.shape != (N + 1, 3, 3):
+                msg = (f'prediction of {tgt.name!r} has shapes {p.shape!r} and {R.shape!r}, '
+                       f'expected ({N + 1}, 3) and ({N + 1}, 3, 3)')
+                raise MpcError(msg)
+            if not (np.all(np.isfinite(p)) and np.all(np.isfinite(R))):
+                msg = f'prediction of {tgt.name!r} is not finite'
+                raise MpcError(msg)
+            target_p[:, i] = p
+            target_R[:, i] = R
+        return target_p, target_R
+
+    def _boxes_now(self, x: np.ndarray, target_p: np.ndarray) -> list[tuple[float, float, float, float, float]]:
+        """(u_left, u_right, v_top, v_bottom, depth) of every occluder's image box at the current state."""
+        cam = self.plan.camera
+        K = optics.calibration_matrix(cam, float(x[dyn.FOCAL]))
+        R = dyn.rotation_of(x)
+        out = []
+        for o in self._occluders:
+            c = target_p[o.target_index] if o.target_index is not None else np.asarray(o.center_world)
+            u, v, z = optics.project(c, x[dyn.P], R, K)
+            zz = max(float(z), 1e-6)
+            hw = K[0, 0] * 0.5 * o.width_m / zz
+            hh = K[1, 1] * 0.5 * o.height_m / zz
+            out.append((float(u) - hw, float(u) + hw, float(v) - hh, float(v) + hh, float(z)))
+        return out
+
+    def _occlusion_coefficients(self, x: np.ndarray, target_p0: np.ndarray, target_R0: np.ndarray,
+                                seg_idx: list[int]) -> np.ndarray:
+        """Per step and pair (c_ij, c_ji): the eq. occ rule picked from the configuration at k_0."""
+        occ = np.zeros((self.N + 1, len(self._pairs), 2))
+        if not self._pairs:
+            return occ
+        boxes = self._boxes_now(x, target_p0)
+        names = [o.name for o in self._occluders]
+        for q, (i, j) in enumerate(self._pairs):
+            bi, bj = boxes[i], boxes[j]
+            if bi[4] <= 0 or bj[4] <= 0:
+                continue
+            vertical_overlap = bi[2] < bj[3] and bj[2] < bi[3]
+            if not vertical_overlap:
+                continue
+            if bi[1] < bj[0]:
+                col = 0  # i left of j: keep u_right(i) ≤ u_left(j)
+            elif bj[1] < bi[0]:
+                col = 1
+            else:
+                continue  # already overlapping: the rule of eq. occ2 does not apply
+            for k in range(1, self.N + 1):
+                listed = self.plan.segments[seg_idx[k]].avoid_occlusion
+                if names[i] in listed and names[j] in listed:
+                    occ[k, q, col] = 1.0
+        return occ
+
+    def _initial_guess(self, t_s: float, x_init: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The previous solution shifted by the elapsed steps, or a zero-input rollout."""
+        N = self.N
+        if self._prev is None:
+            U = np.zeros((N, dyn.NU))
+            return self._rollout(x_init, U), U
+        t_prev, Xp, Up = self._prev
+        shift = int(min(N, max(1, round((t_s - t_prev) / self.dt))))
+        U = np.concatenate([Up[shift:], np.repeat(Up[-1:], shift, axis=0)])
+        X = np.concatenate([Xp[shift:], np.zeros((shift, dyn.NX))])
+        for k in range(N + 1 - shift, N + 1):
+            X[k] = dyn.step(X[k - 1], U[k - 1], self.dt)
+        X[0] = x_init
+        return X, U
+
+    def _rollout(self, x_init: np.ndarray, U: np.ndarray, brake_from: int | None = None) -> np.ndarray:
+        """States from ``x_init`` under ``U`` (clipped to bounds); from ``brake_from`` on, brake to rest."""
+        X = np.empty((self.N + 1, dyn.NX))
+        X[0] = x_init
+        for k in range(self.N):
+            if brake_from is not None and k >= brake_from:
+                U[k] = 0.0
+                U[k, dyn.ACC] = -X[k, dyn.V] / self.dt
+            U[k] = np.clip(U[k], self._lbu, self._ubu)
+            X[k + 1] = dyn.step(X[k], U[k], self.dt)
+        return X
+
+    def _fallback_plan(self, t_s: float, x_init: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The previous plan's inputs shifted and replayed from the current state, then braking; else a hold."""
+        N = self.N
+        if self._prev is None:
+            U = np.zeros((N, dyn.NU))
+            return self._rollout(x_init, U, brake_from=0), U
+        t_prev, _, Up = self._prev
+        shift = int(min(N, max(1, round((t_s - t_prev) / self.dt))))
+        U = np.concatenate([Up[shift:], np.zeros((shift, dyn.NU))])
+        X = self._rollout(x_init, U, brake_from=N - shift)
+        return X, U
+
+
+__all__ = ['FEASIBILITY_TOL', 'Controller']

@@ -1,0 +1,411 @@
+"""The CineMPC optimal control problem (paper eq. main_cost) as one parametrised CasADi NLP.
+
+One :class:`Problem` is built per *window* of consecutive plan segments that a horizon can
+span.  Every step k of the horizon evaluates the cost of each segment of the window, weighted
+by a 0/1 mask parameter that says whether the segment owns that step's own time, so a horizon
+straddling a sequence switch sees both sequences without any graph being rebuilt.
+
+Decision variables, in stage order (what fatrop's structure detection needs):
+``w = (x_0, u_0, x_1, u_1, …, x_N)``; the state and input layout is in
+:mod:`runtime.mpc.dynamics`.  Parameters: per step k its plan time t_k,
+the segment masks, each target's predicted position and orientation, and the occlusion rule
+coefficients.
+
+Cost, per step, in the paper's units (the objective multiplies their sum by
+:data:`OBJECTIVE_SCALE` so that Ipopt and fatrop see gradients of order 1–100):
+
+- J_DoF (eq. dof-cost): w_Dn (Dn − Dn*)² in m², from the *state's* f, F and A.  The far limit
+  is infinite for F ≥ H, so the far term uses the inverse far limit, which is finite and smooth
+  for every F: w_Df (Df*² (1/Df − 1/Df*))² = w_Df (Df − Df*)² (Df*/Df)².  It equals the
+  paper's term to first order near the goal and tends to w_Df Df*² (not ∞) when Df = ∞.
+- J_im (eq. im-cost): Σ w_u (u − u*)² + w_v (v − v*)² in px² over every framed point.
+- J_p (eq. kind-cost): the paper's unsquared Frobenius norm has a kink at its minimum, so the
+  rotation term is the *squared* one, w_R ‖R_wc − R*_wc‖²_F = w_R · 2 (3 − tr(R*_wcᵀ R_wc))
+  (identical to ‖R_dt − R*_dt‖²_F), plus w_d (d − d*)² in m².  It also holds the level-horizon
+  penalty :data:`LEVEL_WEIGHT` · R[2, 1]² (R[2, 1]: world z of the camera's left axis; a real
+  gimbal has no roll, and a penalty rather than a constraint keeps a slightly rolled start
+  state feasible).
+- J_f (eq. jf-cost): w_f (f − f*)² with f in **mm**, the unit the paper's weights are for.
+- total: J_DoF + J_im + J_p + J_f + :data:`INPUT_WEIGHT` · Σ (u_i / u_max,i)², a small input
+  regularisation that makes the optimum unique where the shot leaves a direction free.
+
+Desired viewpoint R*_wc = R_wt R*_tc: the camera sits at azimuth α around the target's up axis
+(from its forward axis, positive to its left) and elevation ε above its horizontal plane, and
+looks at the target's centre with a level horizon.  With e = (cosε cosα, cosε sinα, sinε) in
+the target frame, the camera axes are x = −e, y = (sinα, −cosα, 0), z = x × y.
+
+Constraints: x_0 = current state (through its bounds); the dynamics; input bounds (eq. inputConstraints); state
+bounds (eq. stateConstraints: geofence, speed ‖v‖ ≤ v_max, intrinsic ranges, gimbal pitch via
+R[2, 0] = −sin(pitch)); collision (eq. collisionConstraints) ‖p − p_t‖ ≥ d_min from every
+target centre and, horizontally, d_min + radius from every obstacle axis; occlusion (eq. occ):
+for a pair (i, j) whose boxes at k_0 overlap vertically with i fully left of j, box i's right
+edge stays left of box j's left edge, a linear inequality in pixels switched on per step by a
+parameter.  Bounds and path constraints apply from step 1 on (step 0 is the measured state).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from runtime import optics
+from runtime.mpc import dynamics as dyn
+from runtime.mpc.errors import MpcError
+from shotlang import expr as sexpr
+from shotlang.plan import Plan, Segment
+
+#: Multiplies the objective (paper units) for the solver.
+OBJECTIVE_SCALE = 1e-3
+#: Weight of R[2, 1]² (level horizon), paper units.
+LEVEL_WEIGHT = 1e4
+#: Weight of the input regularisation Σ (u_i/u_max,i)², paper units (1 ≈ one px² of framing error).
+INPUT_WEIGHT = 1.0
+#: Unit of the focal length in J_f (the paper's weights are for mm).
+FOCAL_UNIT_M = 1e-3
+_DIST_EPS2 = 1e-6
+
+
+def viewpoint_rotation_tc(azimuth_rad: Any, elevation_rad: Any, lib: Any = np) -> Any:
+    """R*_tc: camera axes in the target frame for a camera at (α, ε) looking at the target, level."""
+    ca_, sa = lib.cos(azimuth_rad), lib.sin(azimuth_rad)
+    ce, se = lib.cos(elevation_rad), lib.sin(elevation_rad)
+    x = [-ce * ca_, -ce * sa, -se]
+    y = [sa, -ca_, 0.0 * sa]
+    z = [x[1] * y[2] - x[2] * y[1], x[2] * y[0] - x[0] * y[2], x[0] * y[1] - x[1] * y[0]]
+    if lib is ca:
+        return ca.horzcat(ca.vertcat(*x), ca.vertcat(*y), ca.vertcat(*z))
+    return np.column_stack([np.array(x, float), np.array(y, float), np.array(z, float)])
+
+
+@dataclass(frozen=True)
+class Occluder:
+    """Something whose image box enters the occlusion rule: a target (predicted) or an obstacle (fixed)."""
+
+    name: str
+    width_m: float
+    height_m: float
+    target_index: int | None  # index into plan.targets, None for an obstacle
+    center_world: tuple[float, float, float] | None  # obstacles only
+
+
+def occluders(plan: Plan) -> tuple[Occluder, ...]:
+    """Every target or obstacle named in some segment's ``avoid_occlusion``, in plan order."""
+    named = {n for seg in plan.segments for n in seg.avoid_occlusion}
+    out: list[Occluder] = []
+    for i, tgt in enumerate(plan.targets):
+        if tgt.name in named:
+            out.append(Occluder(tgt.name, tgt.width_m, tgt.height_m, i, None))
+    for obs in plan.obstacles:
+        if obs.name in named:
+            x, y, z = obs.position_world
+            out.append(Occluder(obs.name, 2 * obs.radius_m, obs.height_m, None, (x, y, z + 0.5 * obs.height_m)))
+    known = {o.name for o in out}
+    unknown = sorted(named - known)
+    if unknown:
+        msg = f'avoid_occlusion names {unknown!r}, which are neither targets nor obstacles'
+        raise MpcError(msg)
+    return tuple(out)
+
+
+def occlusion_pairs(plan: Plan) -> tuple[tuple[int, int], ...]:
+    """Index pairs (i < j) into :func:`occluders` that some segment asks to keep apart."""
+    occ = occluders(plan)
+    names = [o.name for o in occ]
+    pairs = set()
+    for seg in plan.segments:
+        listed = [names.index(n) for n in seg.avoid_occlusion]
+        for a in listed:
+            for b in listed:
+                if a < b:
+                    pairs.add((a, b))
+    return tuple(sorted(pairs))
+
+
+@dataclass(frozen=True)
+class StepParams:
+    """Index layout of one step's parameter block."""
+
+    n_segments: int
+    n_targets: int
+    n_pairs: int
+
+    @property
+    def size(self) -> int:
+        """Number of parameters per step."""
+        return 1 + self.n_segments + 12 * self.n_targets + 2 * self.n_pairs
+
+
+@dataclass
+class Problem:
+    """One parametrised NLP for a window of segments, with its bounds and a cost-report function."""
+
+    segment_indices: tuple[int, ...]
+    nlp: dict[str, Any]
+    lbw: np.ndarray
+    ubw: np.ndarray
+    lbg: np.ndarray
+    ubg: np.ndarray
+    equality: list[bool]
+    step_params: StepParams
+    #: costs(w, p) -> (N+1) × 5 matrix of (dof, im, p, f, total) per step.
+    costs: ca.Function
+    #: constraints(w, p) -> g, to check a returned point against lbg/ubg.
+    constraints: ca.Function
+    horizon_steps: int
+
+    def bounds_with_initial_state(self, x_init: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(lbw, ubw) with x_0 fixed to ``x_init``."""
+        lbw, ubw = self.lbw.copy(), self.ubw.copy()
+        lbw[:dyn.NX] = x_init
+        ubw[:dyn.NX] = x_init
+        return lbw, ubw
+
+    def pack_params(self, t_steps: np.ndarray, masks: np.ndarray, target_p: np.ndarray, target_R: np.ndarray,
+                    occ: np.ndarray) -> np.ndarray:
+        """Parameter vector: per step [t, masks, target p (3 each), R (9 each), occ (2 each)]."""
+        N = self.horizon_steps
+        blocks: list[np.ndarray] = []
+        for k in range(N + 1):
+            blocks.append(np.array([t_steps[k]]))
+            blocks.append(masks[k])
+            blocks.append(target_p[k].reshape(-1))
+            blocks.append(np.concatenate([R.reshape(9, order='F') for R in target_R[k]]) if len(target_R[k])
+                          else np.zeros(0))
+            blocks.append(occ[k].reshape(-1))
+        return np.concatenate(blocks)
+
+
+def _segment_env(seg: Segment, t: Any, distance: Any) -> sexpr.Env:
+    progress = ca.fmin(ca.fmax((t - seg.t0_s) / seg.duration_s, 0.0), 1.0)
+    variables = {'t': t, 'seq_t': t - seg.t0_s, 'duration': seg.duration_s, 'progress': progress}
+    return sexpr.Env(variables, distance, backend=ca)
+
+
+def _stage_cost(plan: Plan, seg: Segment, x: Any, t: Any, tp: dict[str, Any], tR: dict[str, Any]) -> dict[str, Any]:
+    """The four cost terms of segment ``seg`` at one step (paper units), as SX expressions."""
+    cam = plan.camera
+    p, Rwc = x[dyn.P], ca.reshape(x[dyn.R], 3, 3)
+    f, F, A = x[dyn.FOCAL], x[dyn.FOCUS], x[dyn.APERTURE]
+
+    def distance(name: str) -> Any:
+        if name not in tp:
+            msg = f'distance({name!r}) in segment {seg.name!r} names no target'
+            raise MpcError(msg)
+        d = tp[name] - p
+        return ca.sqrt(ca.dot(d, d) + _DIST_EPS2)
+
+    env = _segment_env(seg, t, distance)
+    zero = ca.SX(0.0)
+    j_dof, j_im, j_p, j_f = zero, zero, zero, zero
+    c = cam.circle_of_confusion_m
+    if seg.focus is not None:
+        if seg.focus.near_m is not None and seg.focus.weight_near:
+            near_goal = sexpr.evaluate(seg.focus.near_m, env)
+            j_dof += seg.focus.weight_near * (optics.near_limit_m(f, F, A, c) - near_goal) ** 2
+        if seg.focus.far_m is not None and seg.focus.weight_far:
+            far_goal = sexpr.evaluate(seg.focus.far_m, env)
+            inv_far = optics.inverse_far_limit_per_m(f, F, A, c)
+            j_dof += seg.focus.weight_far * (far_goal * far_goal * (inv_far - 1.0 / far_goal)) ** 2
+    if seg.frame:
+        K = optics.calibration_matrix(cam, f)
+        for term in seg.frame:
+            if term.target not in tp:
+                msg = f'frame term of segment {seg.name!r} names unknown target {term.target!r}'
+                raise MpcError(msg)
+            spec = plan.target(term.target)
+            if term.point not in spec.points:
+                msg = f'target {term.target!r} has no point {term.point!r} (has {sorted(spec.points)!r})'
+                raise MpcError(msg)
+            pt = tp[term.target] + tR[term.target] @ ca.DM(spec.points[term.point])
+            u, v, _ = optics.project(pt, p, Rwc, K)
+            u_goal, v_goal = sexpr.evaluate(term.u_px, env), sexpr.evaluate(term.v_px, env)
+            j_im += term.weight_u * (u - u_goal) ** 2 + term.weight_v * (v - v_goal) ** 2
+    for view in seg.view:
+        if view.target not in tp:
+            msg = f'view term of segment {seg.name!r} names unknown target {view.target!r}'
+            raise MpcError(msg)
+        if view.weight_rotation:
+            az, el = sexpr.evaluate(view.azimuth_rad, env), sexpr.evaluate(view.elevation_rad, env)
+            R_goal = tR[view.target] @ viewpoint_rotation_tc(az, el, ca)
+            j_p += view.weight_rotation * 2.0 * (3.0 - ca.sum1(ca.sum2(R_goal * Rwc)))
+        if view.distance_m is not None and view.weight_distance:
+            j_p += view.weight_distance * (distance(view.target) - sexpr.evaluate(view.distance_m, env)) ** 2
+    if seg.focal_length is not None and seg.focal_length.weight:
+        goal = sexpr.evaluate(seg.focal_length.value_m, env)
+        j_f += seg.focal_length.weight * ((f - goal) / FOCAL_UNIT_M) ** 2
+    return {'dof': j_dof, 'im': j_im, 'p': j_p, 'f': j_f}
+
+
+def input_scale(plan: Plan) -> np.ndarray:
+    """u_max per input component (zero bounds count as 1 so the regularisation stays finite)."""
+    d, cam = plan.drone, plan.camera
+    umax = np.array([d.acceleration_max_m_s2] * 3 + [d.gimbal_rate_max_rad_s] * 3
+                    + [cam.focal_length_m.rate_max, cam.focus_distance_m.rate_max, cam.aperture_fnum.rate_max])
+    return np.where(umax > 0, umax, 1.0)
+
+
+def bounds(plan: Plan) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(lbx, ubx, lbu, ubu): state bounds for steps ≥ 1 and input bounds."""
+    d, cam = plan.drone, plan.camera
+    lbx, ubx = np.full(dyn.NX, -np.inf), np.full(dyn.NX, np.inf)
+    lbx[dyn.P], ubx[dyn.P] = d.geofence.min_world, d.geofence.max_world
+    lbx[dyn.V], ubx[dyn.V] = -d.velocity_max_m_s, d.velocity_max_m_s
+    # R[2, 0] = −sin(pitch), pitch positive down.
+    lbx[dyn.R20], ubx[dyn.R20] = -math.sin(d.gimbal_pitch_max_rad), -math.sin(d.gimbal_pitch_min_rad)
+    for i, lim in ((dyn.FOCAL, cam.focal_length_m), (dyn.FOCUS, cam.focus_distance_m), (dyn.APERTURE, cam.aperture_fnum)):
+        lbx[i], ubx[i] = lim.min, lim.max
+    amax, gmax = d.acceleration_max_m_s2, d.gimbal_rate_max_rad_s
+    rates = [cam.focal_length_m.rate_max, cam.focus_distance_m.rate_max, cam.aperture_fnum.rate_max]
+    ubu = np.array([amax] * 3 + [gmax] * 3 + rates, float)
+    return lbx, ubx, -ubu, ubu
+
+
+def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
+    """The NLP for a horizon whose steps lie in ``plan.segments[segment_indices]`` (consecutive)."""
+    N, dt = plan.controller.horizon_steps, plan.controller.dt_s
+    segs = [plan.segments[i] for i in segment_indices]
+    targets = plan.targets
+    occ = occluders(plan)
+    pairs = occlusion_pairs(plan)
+    sp = StepParams(len(segs), len(targets), len(pairs))
+    cam, drone = plan.camera, plan.drone
+    bx, _ = optics.pixels_per_metre(cam)
+
+    X = [ca.SX.sym(f'x{k}', dyn.NX) for k in range(N + 1)]
+    U = [ca.SX.sym(f'u{k}', dyn.NU) for k in range(N)]
+    Pk = [ca.SX.sym(f'p{k}', sp.size) for k in range(N + 1)]
+    uscale = input_scale(plan)
+    lbx, ubx, lbu, ubu = bounds(plan)
+
+    g: list[Any] = []
+    lbg: list[np.ndarray] = []
+    ubg: list[np.ndarray] = []
+    equality: list[bool] = []
+
+    def add(expr: Any, lo: Any, hi: Any, eq: bool) -> None:
+        """Append constraint rows lo ≤ expr ≤ hi."""
+        n = expr.numel()
+        g.append(expr)
+        lbg.append(np.broadcast_to(np.asarray(lo, float), (n,)).copy())
+        ubg.append(np.broadcast_to(np.asarray(hi, float), (n,)).copy())
+        equality.extend([eq] * n)
+
+    stage_costs = []
+    objective = ca.SX(0.0)
+    for k in range(N + 1):
+        x, par = X[k], Pk[k]
+        t = par[0]
+        masks = par[1:1 + sp.n_segments]
+        off = 1 + sp.n_segments
+        tp = {tgt.name: par[off + 3 * i: off + 3 * i + 3] for i, tgt in enumerate(targets)}
+        off += 3 * sp.n_targets
+        tR = {tgt.name: ca.reshape(par[off + 9 * i: off + 9 * i + 9], 3, 3) for i, tgt in enumerate(targets)}
+        off += 9 * sp.n_targets
+        occ_coef = par[off: off + 2 * sp.n_pairs]
+
+        terms = {'dof': ca.SX(0.0), 'im': ca.SX(0.0), 'p': ca.SX(0.0), 'f': ca.SX(0.0)}
+        for s, seg in enumerate(segs):
+            seg_terms = _stage_cost(plan, seg, x, t, tp, tR)
+            for key in terms:
+                terms[key] += masks[s] * seg_terms[key]
+        terms['p'] += LEVEL_WEIGHT * x[dyn.R21] ** 2
+        reg = INPUT_WEIGHT * ca.sumsqr(U[k] / uscale) if k < N else ca.SX(0.0)
+        total = terms['dof'] + terms['im'] + terms['p'] + terms['f'] + reg
+        stage_costs.append(ca.horzcat(terms['dof'], terms['im'], terms['p'], terms['f'], total))
+        if k >= 1:
+            objective += total
+        else:
+            objective += reg
+
+        # fatrop's structure detection wants, per stage, the dynamics gap and then the path
+        # constraints of that stage's state; x_0 is fixed through its bounds at solve time.
+        if k < N:
+            add(X[k + 1] - dyn.step(x, U[k], dt), 0.0, 0.0, True)
+        if k >= 1:
+            v = x[dyn.V]
+            add(ca.dot(v, v) / drone.velocity_max_m_s**2, -np.inf, 1.0, False)
+            p = x[dyn.P]
+            dmin = drone.safety_distance_m
+            for tgt in targets:
+                d = p - tp[tgt.name]
+                add(ca.dot(d, d) / dmin**2, 1.0, np.inf, False)
+            for obs in plan.obstacles:
+                d = p[0:2] - ca.DM(obs.position_world[0:2])
+                add(ca.dot(d, d) / (dmin + obs.radius_m) ** 2, 1.0, np.inf, False)
+            if pairs:
+                K = optics.calibration_matrix(cam, x[dyn.FOCAL])
+                Rwc = ca.reshape(x[dyn.R], 3, 3)
+                boxes = []
+                for o in occ:
+                    c = tp[targets[o.target_index].name] if o.target_index is not None else ca.DM(o.center_world)
+                    u, _, z = optics.project(c, p, Rwc, K)
+                    half = bx * x[dyn.FOCAL] * 0.5 * o.width_m / z
+                    boxes.append((u - half, u + half))
+                for q, (i, j) in enumerate(pairs):
+                    c_ij, c_ji = occ_coef[2 * q], occ_coef[2 * q + 1]
+                    # Eq. occ, normalised by the image width; the constant keeps a switched-off row at 1 ≥ 0.
+                    row = (c_ij * (boxes[j][0] - boxes[i][1]) + c_ji * (boxes[i][0] - boxes[j][1])) \
+                        / cam.image_width_px + (1.0 - c_ij - c_ji)
+                    add(row, 0.0, np.inf, False)
+
+    w_parts, lbw_parts, ubw_parts = [], [], []
+    inf = np.full(dyn.NX, np.inf)
+    for k in range(N + 1):
+        w_parts.append(X[k])
+        lbw_parts.append(-inf if k == 0 else lbx)
+        ubw_parts.append(inf if k == 0 else ubx)
+        if k < N:
+            w_parts.append(U[k])
+            lbw_parts.append(lbu)
+            ubw_parts.append(ubu)
+    w = ca.vertcat(*w_parts)
+    p_all = ca.vertcat(*Pk)
+    nlp = {'x': w, 'p': p_all, 'f': OBJECTIVE_SCALE * objective, 'g': ca.vertcat(*g)}
+    costs = ca.Function('costs', [w, p_all], [ca.vertcat(*stage_costs)])
+    constraints = ca.Function('constraints', [w, p_all], [nlp['g']])
+    return Problem(
+        segment_indices=tuple(segment_indices),
+        nlp=nlp,
+        lbw=np.concatenate(lbw_parts),
+        ubw=np.concatenate(ubw_parts),
+        lbg=np.concatenate(lbg),
+        ubg=np.concatenate(ubg),
+        equality=equality,
+        step_params=sp,
+        costs=costs,
+        constraints=constraints,
+        horizon_steps=N,
+    )
+
+
+def unpack(w: np.ndarray, horizon_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """(X (N+1, NX), U (N, NU)) of a decision vector."""
+    N = horizon_steps
+    stride = dyn.NX + dyn.NU
+    X = np.empty((N + 1, dyn.NX))
+    U = np.empty((N, dyn.NU))
+    for k in range(N + 1):
+        X[k] = w[k * stride: k * stride + dyn.NX]
+        if k < N:
+            U[k] = w[k * stride + dyn.NX: (k + 1) * stride]
+    return X, U
+
+
+def pack(X: np.ndarray, U: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`unpack`."""
+    parts = []
+    for k in range(len(X)):
+        parts.append(X[k])
+        if k < len(U):
+            parts.append(U[k])
+    return np.concatenate(parts)
+
+
+__all__ = ['FOCAL_UNIT_M', 'INPUT_WEIGHT', 'LEVEL_WEIGHT', 'OBJECTIVE_SCALE', 'Occluder', 'Problem', 'StepParams',
+           'bounds', 'build_problem', 'input_scale', 'occluders', 'occlusion_pairs', 'pack', 'unpack',
+           'viewpoint_rotation_tc']

@@ -1,0 +1,103 @@
+"""NLP solver paths: 'ipopt' (the paper's choice, the reference) and 'fast' (fatrop, structure-exploiting).
+
+Both solve the same :class:`runtime.mpc.problem.Problem`; a path is created once per problem and
+called every tick with the parameters and a warm start.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import Any
+
+import casadi as ca
+import numpy as np
+
+from runtime.mpc.errors import MpcError
+from runtime.mpc.problem import Problem
+from runtime.mpc.result import SolveStatus
+
+SOLVERS = ('ipopt', 'fast')
+
+_IPOPT_STATUS = {
+    'Solve_Succeeded': SolveStatus.SUCCESS,
+    'Solved_To_Acceptable_Level': SolveStatus.SUCCESS,
+    'Maximum_Iterations_Exceeded': SolveStatus.MAX_ITERATIONS,
+    'Maximum_CpuTime_Exceeded': SolveStatus.MAX_ITERATIONS,
+    'Maximum_WallTime_Exceeded': SolveStatus.MAX_ITERATIONS,
+    'Infeasible_Problem_Detected': SolveStatus.INFEASIBLE,
+    'Restoration_Failed': SolveStatus.INFEASIBLE,
+}
+
+
+@dataclass(frozen=True)
+class SolveOutput:
+    """Raw answer of one solve."""
+
+    w: np.ndarray
+    lam_g: np.ndarray
+    lam_x: np.ndarray
+    status: SolveStatus
+    iterations: int
+    message: str
+    wall_time_s: float
+
+
+class SolverPath:
+    """One CasADi nlpsol for one problem and one path."""
+
+    def __init__(self, problem: Problem, solver: str, max_cpu_time_s: float) -> None:
+        """Create the nlpsol (no graph is built after this)."""
+        if solver not in SOLVERS:
+            msg = f'unknown solver {solver!r}, expected one of {SOLVERS!r}'
+            raise MpcError(msg)
+        self.problem = problem
+        self.kind = solver
+        if solver == 'ipopt':
+            opts: dict[str, Any] = {
+                'print_time': False,
+                'ipopt.print_level': 0,
+                'ipopt.sb': 'yes',
+                'ipopt.max_cpu_time': max_cpu_time_s,
+                'ipopt.max_iter': 200,
+                'ipopt.tol': 1e-6,
+                'ipopt.acceptable_tol': 1e-4,
+                'ipopt.acceptable_iter': 5,
+            }
+            self._fn = ca.nlpsol('mpc_ipopt', 'ipopt', problem.nlp, opts)
+        else:
+            opts = {
+                'print_time': False,
+                'structure_detection': 'auto',
+                'equality': problem.equality,
+                'fatrop': {'print_level': 0, 'max_iter': 200, 'tol': 1e-6, 'mu_init': 1e-4},
+            }
+            self._fn = ca.nlpsol('mpc_fatrop', 'fatrop', problem.nlp, opts)
+
+    def solve(self, w0: np.ndarray, params: np.ndarray, x_init: np.ndarray) -> SolveOutput:
+        """Solve from the initial guess ``w0`` with parameters ``params`` and the current state ``x_init``."""
+        pb = self.problem
+        lbw, ubw = pb.bounds_with_initial_state(x_init)
+        t0 = time.perf_counter()
+        sol = self._fn(x0=w0, p=params, lbx=lbw, ubx=ubw, lbg=pb.lbg, ubg=pb.ubg)
+        wall = time.perf_counter() - t0
+        stats = self._fn.stats()
+        message = str(stats.get('return_status', ''))
+        if self.kind == 'ipopt':
+            status = _IPOPT_STATUS.get(message, SolveStatus.FAILED)
+        else:
+            status = SolveStatus.SUCCESS if stats.get('success', False) else SolveStatus.FAILED
+            if not stats.get('success', False) and 'iter' in message.lower():
+                status = SolveStatus.MAX_ITERATIONS
+        return SolveOutput(
+            w=np.asarray(sol['x'], float).ravel(),
+            lam_g=np.asarray(sol['lam_g'], float).ravel(),
+            lam_x=np.asarray(sol['lam_x'], float).ravel(),
+            status=status,
+            iterations=int(stats.get('iter_count', 0)),
+            message=message,
+            wall_time_s=wall,
+        )
+
+
+__all__ = ['SOLVERS', 'SolveOutput', 'SolverPath']
