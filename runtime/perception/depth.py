@@ -4,9 +4,9 @@
 the target pixel is chosen from the box and the target's size; p = ρ K⁻¹ [u v 1]ᵀ with the K
 of the camera that took the frame (paper eq. im_calc), moved to the world with the frame's
 pose (eq. im_calc1).  ρ is the depth of the *visible surface*; the plan tracks the centre of
-the target's box, so the point is pushed half the target's depth further along the viewing
-ray (the target is taken to be about as deep as the smaller of its width and height: a
-person's body, a plane's fuselage).
+the target's box, so the point is pushed further along the viewing ray by the distance from
+the surface to the centre of an ellipsoid standing for the target's body (a person's torso,
+a plane's fuselage), seen along that ray with the target's current orientation.
 """
 
 from __future__ import annotations
@@ -19,9 +19,22 @@ from numpy.typing import NDArray
 
 from runtime.frame import CameraFrame, Detection
 from runtime.optics import BODY_TO_OPTICAL, back_project
+from runtime.state import yaw_rotation
 from shotlang.plan import TargetSpec
 
 Array = NDArray[np.float64]
+
+#: Semi-axes of the ellipsoid that makes most of each class's nearest surface along the
+#: target's (x forward, y left, z up) axes, as (fractions of its width W, fractions of its
+#: height H): a person's torso is thin front to back; a plane's fuselage is W long (W is a
+#: plane's or car's length) and 0.6 H thick.
+BODY_SEMI_AXES: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]] = {
+    'person': ((0.14, 0.32, 0.0), (0.0, 0.0, 0.5)),
+    'plane': ((0.5, 0.0, 0.0), (0.0, 0.3, 0.3)),
+    'car': ((0.5, 0.2, 0.0), (0.0, 0.0, 0.5)),
+    'cactus': ((0.18, 0.18, 0.0), (0.0, 0.0, 0.5)),
+    'bottle': ((0.5, 0.5, 0.0), (0.0, 0.0, 0.5)),
+}
 
 #: A box edge closer than this to the image border (px) is taken as cut by the border.
 BORDER_MARGIN_PX = 2.0
@@ -101,14 +114,33 @@ def target_pixel(det: Detection, spec: TargetSpec, K: Array, depth_m: float,
     return u, v
 
 
-def centre_offset_m(spec: TargetSpec) -> float:
-    """Distance (m) from the visible surface to the target's centre along the viewing ray."""
-    return 0.5 * min(spec.width_m, spec.height_m)
+def body_semi_axes_m(spec: TargetSpec) -> Array:
+    """Semi-axes (m) of the target's body ellipsoid along its x, y, z (see BODY_SEMI_AXES)."""
+    if spec.cls not in BODY_SEMI_AXES:
+        return np.full(3, 0.5 * min(spec.width_m, spec.height_m))
+    of_w, of_h = BODY_SEMI_AXES[spec.cls]
+    return np.asarray(of_w) * spec.width_m + np.asarray(of_h) * spec.height_m
+
+
+def centre_offset_m(spec: TargetSpec, ray_world: Array | None = None, R_wt: Array | None = None) -> float:
+    """Distance (m) from the visible surface to the target's centre along the viewing ray.
+
+    The body ellipsoid's radius along the ray; without a ray or orientation, the mean of its
+    two horizontal semi-axes.
+    """
+    a = body_semi_axes_m(spec)
+    if ray_world is None or R_wt is None:
+        return float(0.5 * (a[0] + a[1]))
+    d = np.asarray(R_wt, dtype=float).T @ (np.asarray(ray_world, dtype=float) / np.linalg.norm(ray_world))
+    return float(1.0 / np.sqrt(np.sum((d / a) ** 2)))
 
 
 def measure(frame: CameraFrame, det: Detection, spec: TargetSpec,
-            settings: DepthSettings = DepthSettings()) -> Measurement | None:
-    """The world position of ``spec``'s centre seen as ``det`` in ``frame``; None without valid depth."""
+            settings: DepthSettings = DepthSettings(), R_wt: Array | None = None) -> Measurement | None:
+    """The world position of ``spec``'s centre seen as ``det`` in ``frame``; None without valid depth.
+
+    ``R_wt`` is the target's current orientation estimate (for the surface-to-centre offset).
+    """
     if frame.depth_m is None:
         return None
     rho = box_depth_m(frame.depth_m, det, settings.depth_min_m, settings.depth_max_m, settings.min_valid_rows)
@@ -120,7 +152,7 @@ def measure(frame: CameraFrame, det: Detection, spec: TargetSpec,
     surface = np.asarray(back_project(u, v, rho, K, frame.p_world, frame.R_wc), dtype=float)
     ray = surface - np.asarray(frame.p_world, dtype=float)
     ray /= np.linalg.norm(ray)
-    offset = centre_offset_m(spec)
+    offset = centre_offset_m(spec, ray, R_wt if R_wt is not None else yaw_rotation(spec.heading_rad))
     p_world = surface + offset * ray
     # Noise in the optical frame (x right, y down, z forward), then rotated to the world.
     sigma_u = settings.pixel_std_px + settings.pixel_std_box_fraction * (det.u_max_px - det.u_min_px)

@@ -185,7 +185,7 @@ class Tracker:
             for i, track in enumerate(self._tracks):
                 for j, det in enumerate(kept):
                     if det.cls == track.spec.cls:
-                        m = measure(frame, det, track.spec, depth)
+                        m = measure(frame, det, track.spec, depth, track.orientation.R_wt)
                         if m is not None:
                             pair[(i, j)] = m
         measured: dict[str, Measurement] = {}

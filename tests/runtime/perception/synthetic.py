@@ -19,12 +19,18 @@ SKY_RGB = (150, 180, 225)
 
 @dataclass(frozen=True)
 class Body:
-    """A target drawn as an upright cylinder: centre (m), height (m), diameter (m) and class."""
+    """A target drawn as an upright elliptic cylinder: centre (m), height (m), width (m), class.
+
+    The cross-section is ``width_m`` across and ``depth_m`` (default: a person's torso, 0.28 of
+    the width) along the heading ``yaw_rad``.
+    """
 
     cls: str
     center_world: tuple[float, float, float]
     height_m: float
     width_m: float
+    yaw_rad: float = -math.pi / 2
+    depth_fraction: float = 0.28
 
 
 def look_at(p_cam, p_target) -> np.ndarray:
@@ -58,10 +64,16 @@ def render(bodies, p_cam, R_wc, width_px=640, height_px=360, fov_rad=1.5184, K=N
     light = np.array([0.4, -0.6, 0.7]) / np.linalg.norm([0.4, -0.6, 0.7])
     for b in bodies:
         c = np.asarray(b.center_world, float)
-        r, z0, z1 = 0.5 * b.width_m, c[2] - 0.5 * b.height_m, c[2] + 0.5 * b.height_m
-        ox, oy = o[0] - c[0], o[1] - c[1]
-        a = d[..., 0] ** 2 + d[..., 1] ** 2
-        bb = 2 * (ox * d[..., 0] + oy * d[..., 1])
+        r, z0, z1 = 1.0, c[2] - 0.5 * b.height_m, c[2] + 0.5 * b.height_m
+        # Body coordinates scaled so the cross-section is the unit circle.
+        cy, sy = math.cos(b.yaw_rad), math.sin(b.yaw_rad)
+        ax, ay = 0.5 * b.depth_fraction * b.width_m, 0.5 * b.width_m
+        wx, wy = o[0] - c[0], o[1] - c[1]
+        ox, oy = (cy * wx + sy * wy) / ax, (-sy * wx + cy * wy) / ay
+        dxw, dyw = d[..., 0], d[..., 1]
+        e = np.stack([(cy * dxw + sy * dyw) / ax, (-sy * dxw + cy * dyw) / ay, d[..., 2]], axis=-1)
+        a = e[..., 0] ** 2 + e[..., 1] ** 2
+        bb = 2 * (ox * e[..., 0] + oy * e[..., 1])
         cc = ox * ox + oy * oy - r * r
         disc = bb * bb - 4 * a * cc
         with np.errstate(invalid='ignore', divide='ignore'):
@@ -71,15 +83,15 @@ def render(bodies, p_cam, R_wc, width_px=640, height_px=360, fov_rad=1.5184, K=N
         # Top cap, seen from above.
         with np.errstate(divide='ignore', invalid='ignore'):
             tt = (z1 - o[2]) / d[..., 2]
-        xt, yt = ox + tt * d[..., 0], oy + tt * d[..., 1]
+        xt, yt = ox + tt * e[..., 0], oy + tt * e[..., 1]
         top = (tt > 0) & (xt * xt + yt * yt <= r * r) & (o[2] > z1)
         t_all = np.where(side, t, np.inf)
         t_all = np.where(top & (tt < t_all), tt, t_all)
         closer = np.isfinite(t_all) & (t_all < depth)
         depth[closer] = t_all[closer]
         with np.errstate(invalid='ignore'):
-            nx = (ox + t_all * d[..., 0]) / r
-            ny = (oy + t_all * d[..., 1]) / r
+            bx, by = ox + t_all * e[..., 0], oy + t_all * e[..., 1]
+            nx, ny = cy * bx - sy * by, sy * bx + cy * by
             shade = np.where(top, 1.0, 0.6 + 0.4 * np.clip(nx * light[0] + ny * light[1], 0, 1))
         rgb[closer] = np.asarray(CLASS_COLORS_RGB[b.cls], float)[None, :] * shade[closer][:, None]
     img = np.clip(rgb * exposure, 0, 255)
