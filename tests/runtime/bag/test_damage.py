@@ -1,0 +1,142 @@
+"""Damaged bags: a killed recording, a truncated file, a missing topic, garbage, an unknown type."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from rosbags.convert import convert
+
+from runtime.bag import BagError, bag_info, read_flight, recover
+from runtime.replay import ReplayError, replay
+from runtime.tick import Tick
+from shotlang.plan import Plan
+from tests.runtime.bag.conftest import record
+
+ROOT = Path(__file__).resolve().parents[3]
+
+_KILLED = '''
+import sys, time
+from tests.plans import dolly_zoom_plan
+from tests.runtime.bag.flights import T0_NS, ticks
+from runtime.bag import Recorder
+plan = dolly_zoom_plan()
+rec = Recorder(sys.argv[1], plan, start_time_ns=T0_NS)
+rec.open()
+for i, tick in enumerate(ticks(plan, 6.0)):
+    rec.write_tick(tick)
+    if i == 11:
+        print('12 ticks written', flush=True)
+        time.sleep(60)
+'''
+
+
+def _without(src: Path, dst: Path, *topics: str) -> Path:
+    convert(srcs=[src], dst=dst, dst_storage='mcap', dst_version=9, compress=None, compress_mode='file',
+            default_typestore=None, typestore=None, exclude_topics=list(topics), include_topics=[],
+            exclude_msgtypes=[], include_msgtypes=[])
+    return dst
+
+
+def _truncated(src: Path, dst: Path, fraction: float) -> Path:
+    dst.mkdir()
+    data = (src / f'{src.name}.mcap').read_bytes()
+    (dst / 'cut.mcap').write_bytes(data[: int(len(data) * fraction)])
+    return dst
+
+
+@pytest.fixture(scope='module')
+def killed(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A recording SIGKILLed after its 12th tick."""
+    bag = tmp_path_factory.mktemp('killed') / 'flight'
+    env = {**os.environ, 'PYTHONPATH': str(ROOT)}
+    proc = subprocess.Popen([sys.executable, '-c', _KILLED, str(bag)], stdout=subprocess.PIPE, text=True, cwd=ROOT,
+                            env=env)
+    try:
+        assert proc.stdout is not None and proc.stdout.readline().strip() == '12 ticks written'
+    finally:
+        proc.send_signal(signal.SIGKILL)
+        proc.wait()
+    return bag
+
+
+def test_killed_recording_leaves_no_metadata_but_its_data(killed: Path) -> None:
+    assert sorted(p.name for p in killed.iterdir()) == ['flight.mcap']
+
+
+def test_killed_recording_is_recovered_up_to_the_last_tick(killed: Path, tmp_path: Path) -> None:
+    rec = recover(killed, tmp_path / 'fixed')
+    flight = read_flight(rec.path, frames=False)
+    assert len(flight.ticks) == 12 and flight.ticks[-1].t_s == pytest.approx(3.3)
+    assert rec.bytes_skipped == 0
+
+
+def test_killed_recording_replays_with_one_line_saying_so(killed: Path, plan: Plan) -> None:
+    res = replay(killed)
+    assert len(res.ticks) == 12
+    assert len(res.problems) == 1 and 'bag was not closed or is truncated' in res.problems[0]
+    assert str(killed) in res.problems[0]
+
+
+def test_bag_truncated_in_the_middle_replays_what_was_read(recorded: Path, tmp_path: Path) -> None:
+    cut = _truncated(recorded, tmp_path / 'cut', 0.5)
+    res = replay(cut)
+    assert 20 <= len(res.ticks) <= 30  # about half of the 50 ticks; the one cut through is lost
+    assert res.skipped_bytes > 0
+    assert 'truncated record at byte' in res.problems[0]
+
+
+def test_bag_with_its_lens_topic_removed_replays_with_the_plan_lens(recorded: Path, tmp_path: Path) -> None:
+    bag = _without(recorded, tmp_path / 'nolens', '/lens')
+    res = replay(bag, report=False)
+    assert len(res.ticks) == 50
+    assert res.problems == [f'{bag}: topic /lens missing: lens taken as fixed at f=nan mm, F=nan m, A=f/nan']
+    assert res.ticks[0].vehicle.focal_length_m == pytest.approx(0.035)  # the plan's initial focal length
+
+
+def test_bag_with_its_odometry_removed_says_so_in_one_error(recorded: Path, tmp_path: Path) -> None:
+    bag = _without(recorded, tmp_path / 'noodom', '/drone/odom')
+    with pytest.raises(ReplayError, match='topic /drone/odom missing: vehicle states unknown'):
+        replay(bag, report=False)
+
+
+def test_bag_without_truth_replays_against_the_estimates(recorded: Path, tmp_path: Path) -> None:
+    bag = _without(recorded, tmp_path / 'notruth', '/targets/truth')
+    res = replay(bag, report=False)
+    assert res.ticks[0].targets_true == () and len(res.ticks[0].targets_est) == 1
+
+
+def test_garbage_file_is_one_clear_error(tmp_path: Path) -> None:
+    junk = tmp_path / 'junk.mcap'
+    junk.write_bytes(b'not a bag at all' * 10)
+    with pytest.raises(BagError, match=r'junk\.mcap.*not an MCAP file'):
+        read_flight(junk)
+
+
+def test_missing_bag_is_one_clear_error(tmp_path: Path) -> None:
+    with pytest.raises(ReplayError, match='no such bag'):
+        replay(tmp_path / 'nothing')
+
+
+def test_undecodable_message_is_skipped_with_a_line(tmp_path: Path) -> None:
+    from rosbags.rosbag2 import Writer
+
+    from runtime.bag.types import typestore
+
+    bad = tmp_path / 'bad'
+    with Writer(bad, version=9) as w:
+        conn = w.add_connection('/drone/odom', 'nav_msgs/msg/Odometry', typestore=typestore())
+        w.write(conn, 1, b'\x00\x01\x00\x00' + b'\xff' * 3)
+    flight = read_flight(bad)
+    assert flight.skipped_messages == 1
+    assert any('topic /drone/odom: unreadable messages skipped' in p for p in flight.problems)
+
+
+def test_bag_info_of_a_killed_recording_warns_and_lists_what_is_there(killed: Path) -> None:
+    text = bag_info(killed)
+    assert 'script:   dolly-zoom' in text and 'warning:' in text
+    assert any(line.split()[:2] == ['/drone/odom', '12'] for line in text.splitlines())
