@@ -1,0 +1,33 @@
+"""Rules of the YAML layer (reported by ``shotlang.load``)."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from shotlang.diagnostics import Diagnostic
+from shotlang.rules.registry import rule
+
+
+@rule('E001', 'yaml-syntax', stage='load')
+def yaml_syntax(_compiled: object) -> Iterable[Diagnostic]:
+    """The script is not valid YAML.
+
+    The YAML parser stopped at this position: usually an unclosed bracket or quote, a missing
+    colon, or an indentation that does not line up with the key above.  Nothing else can be
+    checked until the file parses.
+
+    Failing::
+
+        targets:
+          actor:
+            class: person
+            size: {height: 1.8m, width: 0.5m
+
+    Fixed::
+
+        targets:
+          actor:
+            class: person
+            size: {height: 1.8m, width: 0.5m}
+    """
+    return ()
