@@ -272,7 +272,8 @@ def camera_info(stamp_ns: int, frame_id: str, K: Array, width: int, height: int)
 
 def K_of(info: Any) -> Array:
     """3×3 calibration matrix of a CameraInfo."""
-    return np.asarray(info.k, dtype=float).reshape(3, 3).copy()
+    k = info.k if hasattr(info, 'k') else info.K  # ROS 2 spells it k, ROS 1 K
+    return np.asarray(k, dtype=float).reshape(3, 3).copy()
 
 
 def image_rgb(stamp_ns: int, frame_id: str, rgb: NDArray[np.uint8]) -> Any:
@@ -334,7 +335,7 @@ def depth_of(msg: Any) -> NDArray[np.float32]:
     if enc == '32FC1':
         dtype, scale = np.dtype(f'{endian}f4'), 1.0
     elif enc in ('16UC1', 'MONO16'):
-        dtype, scale = np.dtype(f'{endian}u2'), 1e-3
+        dtype, scale = np.dtype(f'{endian}u2'), 1000.0  # mm per m
     else:
         unknown = f'depth encoding {msg.encoding!r} is not supported (32FC1 in m, 16UC1 in mm)'
         raise BagError(unknown)
@@ -342,7 +343,7 @@ def depth_of(msg: Any) -> NDArray[np.float32]:
     rows = np.asarray(msg.data, dtype=np.uint8).reshape(h, step)[:, : w * dtype.itemsize]
     depth = np.ascontiguousarray(rows).view(dtype).reshape(h, w).astype(np.float32)
     if scale != 1.0:
-        depth *= np.float32(scale)
+        depth /= np.float32(scale)  # division, so 1500 mm is exactly 1.5 m
     depth[~np.isfinite(depth)] = 0.0
     return depth
 

@@ -253,7 +253,7 @@ def _read(reader: AnyReader, path: Path, tmap: TopicMap, dt_s: float | None, fra
     skipped = 0
     bad: dict[str, str] = {}
     try:
-        for conn, log_ns, data in reader.messages(connections=conns):
+        for conn, log_ns, data in (reader.messages(connections=conns) if conns else ()):  # () would read all
             role = wanted[conn.topic]
             try:
                 msg = reader.deserialize(data, conn.msgtype)
