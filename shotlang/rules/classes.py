@@ -22,8 +22,15 @@ def unknown_class(compiled: Compiled) -> Iterable[Diagnostic]:
 
         targets:
           actor:
-            class: horse
+            class: person
             size: {height: 1.8m, width: 0.5m}
+          pony:
+            class: horse
+            size: {height: 1.6m, width: 0.6m}
+        scene:
+          motion:
+            actor: {static: [0m, 0m, 0.9m]}
+            pony: {static: [3m, 0m, 0.8m]}
 
     Fixed::
 
@@ -31,6 +38,13 @@ def unknown_class(compiled: Compiled) -> Iterable[Diagnostic]:
           actor:
             class: person
             size: {height: 1.8m, width: 0.5m}
+          pony:
+            class: box
+            size: {height: 1.6m, width: 0.6m}
+        scene:
+          motion:
+            actor: {static: [0m, 0m, 0.9m]}
+            pony: {static: [3m, 0m, 0.8m]}
     """
     for decl in compiled.script.targets:
         if decl.cls not in KNOWN_CLASSES:

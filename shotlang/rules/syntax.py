@@ -8,6 +8,21 @@ from shotlang.diagnostics import Diagnostic
 from shotlang.rules.registry import rule
 
 
+@rule('E000', 'unreadable-file', stage='file')
+def unreadable_file(_compiled: object) -> Iterable[Diagnostic]:
+    """The script file cannot be read (it does not exist, is a directory, or lacks permission).
+
+    Failing::
+
+        shot lint missing.yaml
+
+    Fixed::
+
+        shot lint examples/e3_dolly_zoom.yaml
+    """
+    return ()
+
+
 @rule('E001', 'yaml-syntax', stage='load')
 def yaml_syntax(_compiled: object) -> Iterable[Diagnostic]:
     """The script is not valid YAML.
