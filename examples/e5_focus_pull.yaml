@@ -20,7 +20,8 @@
 # - the fixed aperture f/2.8; the layout: camera 1 m above the ground looking north, the bottle
 #   1.2 m ahead and 0.179 m to the left, the car 5 m ahead and 0.585 m to the right;
 # - the drone held still by a 2 cm geofence around its start and a 1 mm/s speed bound (the
-#   paper's bound is exactly 0), the gimbal by a zero rate and a one-value pitch range;
+#   paper's bound is exactly 0), the gimbal by a one-value pitch range and a 0.001 rad/s rate
+#   (the low-level controller needs a rate above zero);
 # - sequence durations of 12 s: the focus pull 1.25 m -> 6.13 m at 0.5 m/s takes 9.8 s, the
 #   zoom 7 mm -> 9 mm at 0.5 mm/s takes 4 s.
 # Hand check: u = c_u + beta_x f X / Z.  Bottle (X = -0.179 m, Z = 1.2 m) at f = 7 mm:
@@ -48,7 +49,7 @@ drone:
   max_velocity: 1mm/s
   max_acceleration: 0.1m/s^2
   max_jerk: 1m/s^3
-  gimbal: {max_rate: 0rad/s, pitch: [0deg, 0deg]}
+  gimbal: {max_rate: 0.001rad/s, pitch: [0deg, 0deg]}   # held: pitch pinned, yaw <= 0.06 deg/s
   geofence: {min: [-0.01m, -0.01m, 0.99m], max: [0.01m, 0.01m, 1.01m]}
   safety_distance: 0.5m
 
@@ -76,6 +77,9 @@ sequences:
       bottle: {at: [left-third, center], weight: [1, 0]}
     focus: {near: distance(bottle) - 0.05m, weight: {near: 300}}
     focal_length: {value: 7mm, weight: 1}
+    view:                    # w_R = w_d = 0 (the drone is fixed); the distances let `shot lint`
+      - {target: bottle, distance: 1.213m, weight: {rotation: 0, distance: 0}}   # check the focus
+      - {target: car, distance: 5.040m, weight: {rotation: 0, distance: 0}}
 
   - name: focus-on-car
     duration: 12s
