@@ -9,9 +9,10 @@ flat however long the shot is.
 from __future__ import annotations
 
 import json
+import shutil
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -43,7 +44,8 @@ class DryRunResult:
     shot_s: float
     wall_s: float
     bag: Path | None = None
-    extra: dict[str, Any] = field(default_factory=dict)
+    #: The flight's ticks, without images.
+    flight: list[Tick] = field(default_factory=list)
 
     @property
     def realtime_ratio(self) -> float:
@@ -90,21 +92,31 @@ class _Progress:
         self.bar.close()
 
 
-def _bag_callback(plan: Plan, path: Path) -> tuple[Callable[[Tick], None], Callable[[], None]]:
+def _bag_callback(plan: Plan, path: Path, images: bool) -> tuple[Callable[[Tick], None], Callable[[], None]]:
+    """The bag recorder as an on_tick callback (images stripped unless asked: they dominate the size)."""
     from runtime.bag import Recorder
 
-    rec = Recorder(path, plan)
-    rec.__enter__()
-    return rec.write_tick, lambda: rec.__exit__(None, None, None)
+    if path.exists() and (path / 'metadata.yaml').exists():
+        # The bag of an earlier dry-run into the same folder; everything else there is rewritten too.
+        shutil.rmtree(path)
+    rec = Recorder(path, plan, image_format='compressed')
+    rec.open()
+
+    def write(tk: Tick) -> None:
+        rec.write_tick(tk if images else replace(tk, cine_frame=None, perception_frame=None))
+
+    return write, rec.close
 
 
 def dry_run(plan: Plan, out_dir: Path | str, seed: int = 0, video: bool = True, perception: Perception = 'truth',
             record_bag: bool = True, progress: bool = True, duration_s: float | None = None,
-            detector: str = 'sim', video_fps: float = VIDEO_FPS, solver: str | None = None) -> DryRunResult:
+            detector: str = 'sim', video_fps: float = VIDEO_FPS, solver: str | None = None,
+            bag_images: bool = False) -> DryRunResult:
     """Fly ``plan`` in the simulator and write report.html, summary.json, preview.mp4, key frames.
 
     ``duration_s`` flies only the first seconds of the shot (tests, quick looks); ``solver``
-    overrides the plan's solver choice; ``record_bag`` also writes the flight to DIR/flight.mcap.
+    overrides the plan's solver choice; ``record_bag`` also writes the flight as a ROS 2 bag in
+    DIR/flight (states, plans and detections; camera images too with ``bag_images``).
     Raises DryRunError with a one-line message when a stage fails.
     """
     if perception not in PERCEPTIONS:
@@ -136,8 +148,8 @@ def dry_run(plan: Plan, out_dir: Path | str, seed: int = 0, video: bool = True, 
         on_tick: list[Callable[[Tick], None]] = []
         bag_path: Path | None = None
         if record_bag:
-            bag_path = out / 'flight.mcap'
-            write_tick, close_bag = _bag_callback(plan, bag_path)
+            bag_path = out / 'flight'
+            write_tick, close_bag = _bag_callback(plan, bag_path, bag_images)
             on_tick.append(write_tick)
             closers.append(close_bag)
         n_ticks = int(round(shot_s / plan.controller.dt_s + 0.4999999))
@@ -165,7 +177,7 @@ def dry_run(plan: Plan, out_dir: Path | str, seed: int = 0, video: bool = True, 
         report = write_report(plan, ticks, out, video=video, preview=video_path, keyframes=keyframes, note=note,
                               run_info=run_info)
         summary = json.loads(report.summary.read_text(encoding='utf-8'))
-        return DryRunResult(out, report, summary, len(ticks), shot_s, wall_s, bag_path)
+        return DryRunResult(out, report, summary, len(ticks), shot_s, wall_s, bag_path, ticks)
     except errors as exc:
         text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         msg = f'dry-run of {plan.name!r} failed: {text}'
