@@ -17,11 +17,12 @@
 # - the cactus at (0.3, -2.8) m (radius 0.4 m, 2.5 m tall) stands on that line of sight: from the
 #   front the actor is hidden, so the drone must move sideways (occlusion constraint), giving up
 #   part of the frontal viewpoint, as in the paper. That camera position is 2.88 m from the
-#   cactus, above d_min, and no position between the cactus and the actor keeps 2 m from both.
+#   cactus's axis, above d_min + radius = 2.4 m (the MPC keeps d_min from the cylinder's surface,
+#   horizontally), and no position between the cactus and the actor keeps clear of both.
 # - the drone starts at (3, -1, 1.8) m, 3.2 m from the actor and 3.2 m from the cactus, looking at
 #   the actor (yaw 162 deg, pitch 10 deg down: nose at v = 103 px, hips at v = 416 px at 35 mm);
 #   the straight path to the frontal position passes 1.30 m from the cactus's axis, inside
-#   d_min, so without the collision constraint the drone would hit it.
+#   d_min + radius, so without the collision constraint the drone would hit it.
 # - the geofence (60 x 80 x 19.5 m around the actor) is a choice, not a number of the paper.
 shot: occlusion-and-collision
 
