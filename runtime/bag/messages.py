@@ -194,8 +194,9 @@ def solve_summary(status: Any, path: Any | None) -> SolveSummary:
                         solve_time_s=float(status.solve_time_s), cost_terms=costs, p_world_plan=plan)
 
 
-def target_array(stamp_ns: int, targets: Sequence[TargetState], classes: dict[str, str]) -> Any:
-    """shotlang_msgs/TargetEstimateArray (world frame)."""
+def target_array(stamp_ns: int, targets: Sequence[TargetState], classes: dict[str, str],
+                 lost: Sequence[str] = ()) -> Any:
+    """shotlang_msgs/TargetEstimateArray (world frame), with the names of lost tracks."""
     T = _t()
     items = []
     for tgt in targets:
@@ -206,7 +207,7 @@ def target_array(stamp_ns: int, targets: Sequence[TargetState], classes: dict[st
             position_covariance=(np.asarray(cov, dtype=float).reshape(9) if cov is not None else np.zeros(9)),
             has_covariance=cov is not None,
         ))
-    return T['shotlang_msgs/msg/TargetEstimateArray'](header=header(stamp_ns, WORLD), targets=items)
+    return T['shotlang_msgs/msg/TargetEstimateArray'](header=header(stamp_ns, WORLD), targets=items, lost=list(lost))
 
 
 def targets_of(msg: Any) -> tuple[TargetState, ...]:

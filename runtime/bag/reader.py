@@ -382,6 +382,7 @@ def _ticks(series: dict[str, _Series], tmap: TopicMap, dt_s: float | None,
             solve=solve, detections=m.detections_of(dets) if dets is not None else (),
             cine_frame=cine, perception_frame=perc,
             setpoints=m.setpoints_of(sps, t0_ns) if sps is not None else (),
+            lost_targets=tuple(getattr(est, 'lost', ())) if est is not None else (),
         ))
     if dropped:
         problems.append(f'{path}: {dropped} of {len(stamps)} ticks dropped: no odometry on {roles["odom"]} near them')

@@ -189,7 +189,7 @@ class Recorder:
         self._write('/lens', ns, m.lens_state(ns, vehicle, plan.camera.circle_of_confusion_m))
         if tick.targets_true:
             self._write('/targets/truth', ns, m.target_array(ns, tick.targets_true, self._classes))
-        self._write('/targets/estimates', ns, m.target_array(ns, tick.targets_est, self._classes))
+        self._write('/targets/estimates', ns, m.target_array(ns, tick.targets_est, self._classes, tick.lost_targets))
         self._write('/perception/detections', ns, m.detection_array(ns, tick.detections))
         if tick.setpoints:
             assert self.start_time_ns is not None

@@ -67,5 +67,6 @@ def ticks(plan: Plan, duration_s: float | None = None, frames: bool = True) -> l
             solve=solve, detections=(Detection('person', 0.9, 10.0, 5.0, 20.0, 25.0),),
             cine_frame=frame(plan, v, 'cine', t) if frames else None,
             perception_frame=frame(plan, v, 'perception', t) if frames else None, setpoints=sp,
+            lost_targets=('actor',) if 20 <= k < 23 else (),
         ))
     return out

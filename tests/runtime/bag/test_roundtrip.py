@@ -75,3 +75,7 @@ def test_plan_time_zero_is_the_stored_plan_stamp(recorded: Path) -> None:
 def test_frames_can_be_skipped(recorded: Path) -> None:
     ticks = read_flight(recorded, frames=False).ticks
     assert len(ticks) == 50 and all(t.cine_frame is None and t.perception_frame is None for t in ticks)
+
+
+def test_lost_tracks_come_back(read_back: list[Tick]) -> None:
+    assert [k for k, t in enumerate(read_back) if t.lost_targets == ('actor',)] == [20, 21, 22]
