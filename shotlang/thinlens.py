@@ -79,7 +79,8 @@ def focus_and_aperture_for(f_m: float, near_m: float, far_m: float, coc_m: float
     return focus, f_m * f_m / (h * coc_m)
 
 
-def _within(x: float, lo: float, hi: float, rel: float = 1e-6) -> bool:
+def _within(x: float, lo: float, hi: float, rel: float = 1e-3) -> bool:
+    """lo <= x <= hi allowing 0.1 %: goals are soft costs, and hand-rounded limits should pass."""
     return lo * (1 - rel) <= x <= hi * (1 + rel)
 
 
