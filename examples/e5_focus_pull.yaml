@@ -20,7 +20,7 @@
 # - the fixed aperture f/2.8; the layout: camera 1 m above the ground looking north, the bottle
 #   1.2 m ahead and 0.179 m to the left, the car 5 m ahead and 0.585 m to the right;
 # - the drone held still by a 2 cm geofence around its start and a 1 mm/s speed bound (the
-#   paper's bound is exactly 0), the gimbal by a one-value pitch range and a 0.001 rad/s rate
+#   paper's bound is exactly 0), the gimbal by a one-value pitch range and a 0.0001 rad/s rate
 #   (the low-level controller needs a rate above zero);
 # - sequence durations of 12 s: the focus pull 1.25 m -> 6.13 m at 0.5 m/s takes 9.8 s, the
 #   zoom 7 mm -> 9 mm at 0.5 mm/s takes 4 s.
@@ -49,7 +49,7 @@ drone:
   max_velocity: 1mm/s
   max_acceleration: 0.1m/s^2
   max_jerk: 1m/s^3
-  gimbal: {max_rate: 0.001rad/s, pitch: [0deg, 0deg]}   # held: pitch pinned, yaw <= 0.06 deg/s
+  gimbal: {max_rate: 0.0001rad/s, pitch: [0deg, 0deg]}   # held: pitch pinned, yaw <= 0.006 deg/s
   geofence: {min: [-0.01m, -0.01m, 0.99m], max: [0.01m, 0.01m, 1.01m]}
   safety_distance: 0.5m
 

@@ -14,7 +14,7 @@
 # w_f 400. The camera's orientation and the aperture are not controlled (paper: "we do not
 # control the orientation of the camera and the aperture"), so there is no viewpoint rotation
 # term (w_R = 0) and the gimbal is held at its start attitude (pitch range of one value, rate
-# 0.001 rad/s: the low-level controller needs a rate above zero).
+# 0.0001 rad/s: the low-level controller needs a rate above zero).
 #
 # Not stated in the paper, chosen here:
 # - the +-0.15 of the table is read as the speed bound (0.15 m/s); acceleration 0.3 m/s^2 and
@@ -45,7 +45,7 @@ drone:
   max_velocity: 0.15m/s
   max_acceleration: 0.3m/s^2
   max_jerk: 1m/s^3
-  gimbal: {max_rate: 0.001rad/s, pitch: [10deg, 10deg]}   # held: pitch pinned, yaw <= 0.06 deg/s
+  gimbal: {max_rate: 0.0001rad/s, pitch: [10deg, 10deg]}   # held: pitch pinned, yaw <= 0.006 deg/s
   geofence: {min: [-3m, -7m, 0.5m], max: [3m, 2m, 3m]}
   safety_distance: 1m
 
