@@ -28,7 +28,7 @@ drone:
   max_acceleration: 1m/s^2
   max_jerk: 4m/s^3
   gimbal: {max_rate: 0.25rad/s, pitch: [-45deg, 60deg]}
-  geofence: {min: [-50m, -50m, 2m], max: [180m, 260m, 60m]}
+  geofence: {min: [-50m, -50m, 2m], max: [200m, 290m, 60m]}
   safety_distance: 5m
 
 controller: {dt: 0.2s, horizon: 5, solver: ipopt}

@@ -7,25 +7,29 @@
 #
 # The walk (world ENU, m): alice from (-5, 2) east at 1.2 m/s; bob from (1, -4) north at
 # 0.8 m/s. Their paths cross at (1, 2): alice is there at t = 5 s, bob at t = 7.5 s, so they
-# never meet (closest 1.66 m apart at t = 5.8 s). Seen from the drone's start (0, -12, 2.5) m,
-# looking north, 7 deg down, at 24 mm: at t = 0 alice is at u = 136 px and bob at u = 599 px;
-# at t = 5 s alice is at u = 549 px right behind bob (u = 560 px, 2 m nearer the camera), so
-# the detector sees one box where there are two people.
-# The framing follows that: alice moves from the left third to the right third over the
-# sequence, bob stays in the centre; the focal length is free (no J_f term) so the solver may
-# zoom out to keep both in view.
+# never meet (closest 1.66 m apart at t = 5.8 s).
+# The camera films bob from behind, 12 m away and 10 deg above him, at a steady 20 mm (half
+# field of view 30.7 deg). From there (drone at (1, -15.8 + 0.8 t, 3) m, looking north, 10 deg
+# down) alice crosses the frame from u = 209 px (t = 0) through u = 480 px at t = 5 s, right
+# behind bob (u = 480 px, 2 m nearer the camera) so the detector sees one box where there are
+# two people, to u = 731 px at the end (t = 8 s); bob stays at the centre.
+# The framing: bob in the centre; alice only held vertically (w_im.x = 0), so that nothing
+# pushes the drone to keep her clear of bob (a horizontal goal for her, e.g. a ramp from the
+# left to the right third, makes the solver slide sideways and the occlusion never happens).
+# Focus: near limit 3 m in front of bob; at 20 mm and f/1.2 (H = 11.1 m) that needs F = 47.6 m,
+# beyond H, so the far limit is infinite and alice, behind bob, stays sharp too.
 shot: two-people-crossing
 
 camera:
   image: {width: 960px, height: 540px}
   sensor: {width: 23.76mm, height: 13.365mm}
   circle_of_confusion: 0.03mm
-  focal_length: {range: [15mm, 500mm], rate: 7mm/s, initial: 24mm}
-  focus_distance: {range: [4m, 2000m], rate: 15m/s, initial: 14m}
-  aperture: {range: [f/1.2, f/22], rate: 3/s, initial: f/8}
+  focal_length: {range: [15mm, 500mm], rate: 7mm/s, initial: 20mm}
+  focus_distance: {range: [4m, 2000m], rate: 15m/s, initial: 40m}
+  aperture: {range: [f/1.2, f/22], rate: 3/s, initial: f/2}
 
 drone:
-  start: {position: [0m, -12m, 2.5m], yaw: 90deg, pitch: 7deg}
+  start: {position: [1m, -15.8m, 3m], yaw: 90deg, pitch: 10deg}
   max_velocity: 6m/s
   max_acceleration: 1m/s^2
   max_jerk: 4m/s^3
@@ -53,14 +57,16 @@ scene:
 
 sequences:
   - name: crossing
-    duration: 12s
+    duration: 8s
     frame:
-      alice: {at: ["ramp(left-third, right-third)", center], weight: [0.5, 1]}
       bob: {at: [center, center], weight: [1, 1]}
+      alice: {at: [center, center], weight: [0, 0.5]}   # u left free: she crosses the frame
     view:
       target: bob
       angle: back
+      elevation: 10deg
       distance: 12m
-      weight: {rotation: 50, distance: 5}
-    focus: {near: distance(bob) - 2m, weight: {near: 10}}   # far limit left open: alice, behind, stays sharp
+      weight: {rotation: 100, distance: 10}
+    focal_length: {value: 20mm, weight: 10}
+    focus: {near: distance(bob) - 3m, weight: {near: 10}}
     avoid: {collision: all}
