@@ -195,8 +195,9 @@ class Renderer:
         Kinv = np.linalg.inv(K)
         # World z of the ray through pixel (u, v) (optical z = 1): linear in u and v.
         row = R_wo[2] @ Kinv
-        u = np.arange(W, dtype=np.float32) + 0.5
-        v = np.arange(H, dtype=np.float32) + 0.5
+        # Pixel centres sit at integer coordinates, as in OpenCV's drawing and in optics.project.
+        u = np.arange(W, dtype=np.float32)
+        v = np.arange(H, dtype=np.float32)
         dz = np.float32(row[0]) * u[None, :] + (np.float32(row[1]) * v + np.float32(row[2]))[:, None]
         height = float(c[2])
         # Ground depth -h/dz where the ray goes down; the sky keeps 0.
@@ -314,9 +315,9 @@ class Renderer:
         Wh, Hh = max(1, W // work), max(1, H // work)
         small = cv2.resize(rgb, (Wh, Hh), interpolation=cv2.INTER_AREA).astype(np.float32)
         layer_small = cv2.resize(layer, (Wh, Hh), interpolation=cv2.INTER_NEAREST)
-        # Holes behind nearer layers are filled with a coarse blur of the whole image.
-        coarse = cv2.resize(cv2.resize(small, (max(1, Wh // 8), max(1, Hh // 8)), interpolation=cv2.INTER_AREA),
-                            (Wh, Hh), interpolation=cv2.INTER_LINEAR)
+        # Holes that nearer layers cut into the background are filled with a coarse blur of the
+        # background alone, so that a sharp object does not bleed its colour into them.
+        coarse = self._background_fill(small, (layer_small > 0).astype(np.float32))
         counts = np.bincount((layer_small.ravel().astype(np.int16) + 8), minlength=17)
         present = {int(k) - 8 for k in np.flatnonzero(counts)}
         behind = coarse
@@ -339,6 +340,21 @@ class Renderer:
             fc = cv2.convertScaleAbs(cv2.resize(colour, (W, H), interpolation=cv2.INTER_LINEAR))
             out = cv2.blendLinear(out, fc, np.float32(1.0) - fa, fa)
         return out
+
+    @staticmethod
+    def _background_fill(small: NDArray[np.float32], behind: NDArray[np.float32]) -> NDArray[np.float32]:
+        """Normalised coarse blur (1/8 resolution) of the pixels behind the focus; the whole image if none."""
+        Hh, Wh = behind.shape
+        size = (max(1, Wh // 8), max(1, Hh // 8))
+        colour = cv2.resize(small * behind[..., None], size, interpolation=cv2.INTER_AREA)
+        weight = cv2.resize(behind, size, interpolation=cv2.INTER_AREA)
+        whole = cv2.resize(small, size, interpolation=cv2.INTER_AREA)
+        # Grow the background into cells it does not reach (a few blur passes of colour and weight).
+        for _ in range(3):
+            colour = cv2.blur(colour, (5, 5)) if weight.min() < 0.5 else colour
+            weight = cv2.blur(weight, (5, 5)) if weight.min() < 0.5 else weight
+        fill = np.where(weight[..., None] > 1e-3, colour / np.maximum(weight, 1e-6)[..., None], whole)
+        return cv2.resize(fill.astype(np.float32), (Wh, Hh), interpolation=cv2.INTER_LINEAR)
 
     def _blur_layers(self, depth: NDArray[np.float32], vehicle: VehicleState, coc_px_per_m: float
                      ) -> NDArray[np.int8]:
