@@ -71,12 +71,13 @@ class Recorder:
 
     ``image_format`` 'raw' stores sensor_msgs/Image (rgb8), 'compressed' sensor_msgs/CompressedImage
     (JPEG) for the colour images; depth is always 32FC1 in metres.  ``start_time_ns`` is the
-    stamp of plan time 0 (default: the wall clock when the recorder opens).
+    stamp of plan time 0 (default: the wall clock when the recorder opens).  The cine camera's
+    aligned depth (/cine/depth, 2 MB a frame at 960×540) is only kept with ``cine_depth``.
     """
 
     def __init__(self, path: str | Path, plan: Plan, storage: Literal['mcap', 'sqlite3'] = 'mcap',
                  image_format: Literal['raw', 'compressed'] = 'raw', start_time_ns: int | None = None,
-                 overlays: bool = True) -> None:
+                 overlays: bool = True, cine_depth: bool = False) -> None:
         if storage not in _STORAGES:
             msg = f'unknown bag storage {storage!r} (expected mcap or sqlite3)'
             raise BagError(msg)
@@ -89,6 +90,7 @@ class Recorder:
         self.image_format = image_format
         self.start_time_ns = start_time_ns
         self.draw_overlays = overlays
+        self.cine_depth = cine_depth
         self.ticks_written = 0
         self._writer: Writer | None = None
         self._connections: dict[str, Connection] = {}
@@ -227,7 +229,7 @@ class Recorder:
             self._write(color_topic, ns, m.compressed_rgb(ns, frame_id, frame.rgb))
         else:
             self._write(color_topic, ns, m.image_rgb(ns, frame_id, frame.rgb))
-        if frame.depth_m is not None:
+        if frame.depth_m is not None and (frame.camera != 'cine' or self.cine_depth):
             self._write(depth_topic, ns, m.image_depth(ns, frame_id, frame.depth_m))
         self._write(info_topic, ns, m.camera_info(ns, frame_id, frame.K, w, h))
 

@@ -35,6 +35,32 @@ for i, tick in enumerate(ticks(plan, 6.0)):
 '''
 
 
+_INTERRUPTED = '''
+import sys, time
+from tests.plans import dolly_zoom_plan
+from tests.runtime.bag.flights import T0_NS, ticks
+from runtime.bag import Recorder
+plan = dolly_zoom_plan()
+with Recorder(sys.argv[1], plan, start_time_ns=T0_NS) as rec:
+    for i, tick in enumerate(ticks(plan, 6.0, frames=False)):
+        rec.write_tick(tick)
+        if i == 4:
+            print('5 ticks written', flush=True)
+            time.sleep(60)
+'''
+
+
+def _run_and_signal(code: str, bag: Path, ready: str, sig: int) -> None:
+    env = {**os.environ, 'PYTHONPATH': str(ROOT)}
+    proc = subprocess.Popen([sys.executable, '-c', code, str(bag)], stdout=subprocess.PIPE,
+                            stderr=subprocess.DEVNULL, text=True, cwd=ROOT, env=env)
+    try:
+        assert proc.stdout is not None and proc.stdout.readline().strip() == ready
+    finally:
+        proc.send_signal(sig)
+        proc.wait(timeout=30)
+
+
 def _without(src: Path, dst: Path, *topics: str) -> Path:
     convert(srcs=[src], dst=dst, dst_storage='mcap', dst_version=9, compress=None, compress_mode='file',
             default_typestore=None, typestore=None, exclude_topics=list(topics), include_topics=[],
@@ -53,15 +79,16 @@ def _truncated(src: Path, dst: Path, fraction: float) -> Path:
 def killed(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A recording SIGKILLed after its 12th tick."""
     bag = tmp_path_factory.mktemp('killed') / 'flight'
-    env = {**os.environ, 'PYTHONPATH': str(ROOT)}
-    proc = subprocess.Popen([sys.executable, '-c', _KILLED, str(bag)], stdout=subprocess.PIPE, text=True, cwd=ROOT,
-                            env=env)
-    try:
-        assert proc.stdout is not None and proc.stdout.readline().strip() == '12 ticks written'
-    finally:
-        proc.send_signal(signal.SIGKILL)
-        proc.wait()
+    _run_and_signal(_KILLED, bag, '12 ticks written', signal.SIGKILL)
     return bag
+
+
+def test_ctrl_c_closes_the_bag_so_it_reads_without_recovery(tmp_path: Path) -> None:
+    bag = tmp_path / 'interrupted'
+    _run_and_signal(_INTERRUPTED, bag, '5 ticks written', signal.SIGINT)
+    flight = read_flight(bag)
+    assert (bag / 'metadata.yaml').exists()
+    assert (len(flight.ticks), flight.problems) == (5, [])
 
 
 def test_killed_recording_leaves_no_metadata_but_its_data(killed: Path) -> None:

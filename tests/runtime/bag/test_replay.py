@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from runtime.bag import export_ros1
@@ -89,12 +90,13 @@ def test_cli_bag_info_lists_topics(recorded: Path, capsys: pytest.CaptureFixture
 
 @pytest.fixture(scope='module')
 def dry(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    """A 4.5 s dry-run of the cowboy shot in the simulator (MPC, low level, bag, report)."""
+    """A 4.5 s dry-run of the cowboy shot in the simulator (image perception, MPC, low level, bag with images)."""
     from runtime.dryrun import dry_run
     from tests.plans import cowboy_shot_plan
 
     out = tmp_path_factory.mktemp('dry')
-    res = dry_run(cowboy_shot_plan(), out, video=False, progress=False, duration_s=4.5)
+    res = dry_run(cowboy_shot_plan(), out, video=False, progress=False, duration_s=4.5, perception='images',
+                  bag_images=True)
     assert res.bag is not None
     return out
 
@@ -112,3 +114,12 @@ def test_rerun_mpc_of_a_dry_run_finds_the_flown_plans_again(dry: Path) -> None:
     assert res.rerun_mpc is not None and res.rerun_mpc['ticks'] == 15
     # Same states, same targets, same solver: the re-solved plans sit on the recorded ones.
     assert res.rerun_mpc['departure_from_recorded_plan_m']['max'] < 0.05
+
+
+def test_perception_rerun_on_recorded_frames_finds_the_actor(dry: Path) -> None:
+    bag = next(p for p in dry.iterdir() if p.is_dir())
+    res = replay(bag, report=False, perception=True)
+    errors = [float(np.linalg.norm(t.targets_est[0].p_world - t.targets_true[0].p_world))
+              for t in res.ticks if t.targets_est]
+    assert len(errors) == 15 and [len(t.detections) for t in res.ticks] == [1] * 15
+    assert float(np.median(errors)) < 0.2  # the actor is 12 m away; the tracker lands within 20 cm
