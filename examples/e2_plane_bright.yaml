@@ -1,7 +1,7 @@
 # yaml-language-server: $schema=../grammar/shot-script.schema.json
 #
 # E2 - Analysis of the perception module, bright variant (CineMPC paper, Scenario A,
-# Experiment 2): E1 (examples/e1_plane.yaml) re-run in an over-illuminated scene (exposure 2.2) and with a lens
+# Experiment 2): E1 (examples/e1_plane.yaml) re-run in an over-illuminated scene (exposure x1.4) and with a lens
 # deliberately set to blur the plane for the whole shot.
 # Everything else - camera (Table II), constraints (Table III), dt = 0.2 s, N = 5, the plane's
 # path, the four sequences and their Table IV E1 weights - is E1 unchanged; see e1_plane.yaml
@@ -12,6 +12,9 @@
 # Thin lens at f = 25 mm: H = f^2/(A c) + f = 17.4 m, so the depth of field is 3.25-5.19 m and the
 # plane, 20-30 m away, is outside it; its blur circle is f^2/(A (F - f)) * (D - F)/D
 # = 0.131 mm * 0.84 = 0.11 mm = 4.4 px at 25 m (6.4 px at f = 30 mm).
+# Exposure: the `bright` preset (x2.2) turns 92 % of the first frame pure white, the plane
+# included, which leaves a detector nothing to find; x1.4 over-exposes (25 % of the pixels pure
+# white, 80 % with a saturated channel) while the plane still stands out from the sky.
 shot: plane-over-forest-bright
 
 camera:
@@ -42,7 +45,7 @@ targets:
 
 scene:
   ground: forest
-  lighting: bright
+  exposure: 1.4                       # over-exposed; see the header for why not `lighting: bright`
   motion:
     plane:
       waypoints:
