@@ -116,12 +116,12 @@ class SourceMap:
         """Span recorded for ``key``, or None."""
         return self.spans.get(tuple(key))
 
-    def find(self, *keys: Key, default: Span) -> Span:
-        """The first recorded span among ``keys``, else ``default``."""
+    def find(self, *keys: Key) -> Span | None:
+        """The first recorded span among ``keys``, or None."""
         for k in keys:
             if k in self.spans:
                 return self.spans[k]
-        return default
+        return None
 
 
 @dataclass
@@ -134,10 +134,6 @@ class Compiled:
     source_map: SourceMap
     #: Sequence index -> index of the sequence it inherits from (``same:``), when any.
     inherits: dict[int, int] = field(default_factory=dict)
-
-
-def _default_camera() -> None:
-    return None
 
 
 class _Compiler:
@@ -186,6 +182,9 @@ class _Compiler:
             self.report(node.span, 'E004', f'{what} should be a value with a unit, like `{sample}`', '')
             return None
         if isinstance(val, int | float):
+            if not math.isfinite(val):
+                self.report(node.span, 'E103', f'{what} is not a finite number: `{val}`', f'write e.g. `{sample}`')
+                return None
             if NONE in dims:
                 return ex.Num(float(val))
             self.report(node.span, 'E101', f'{what} is a bare number {val}; it needs a unit',
@@ -203,6 +202,9 @@ class _Compiler:
             else:
                 self.report(node.span, 'E102', f'{what} should be {dim_name(dims[0])}, but `{val}` is {dim_name(q.dim)}',
                             f'write e.g. `{sample}`')
+            return None
+        if isinstance(q.expr, ex.Num) and not math.isfinite(q.expr.value):
+            self.report(node.span, 'E103', f'{what} is not a finite number: `{val}`', f'write e.g. `{sample}`')
             return None
         if constant and not ex.is_constant(q.expr):
             self.report(node.span, 'E103', f'{what} must be a constant here, not an expression of time or distance',

@@ -208,6 +208,8 @@ class _Build(Transformer):  # type: ignore[type-arg]
             dim = _add(a.dim, b.dim)
         else:
             dim = _add(a.dim, b.dim, -1)
+            if isinstance(b.expr, ex.Num) and b.expr.value == 0:
+                raise ExprError('division by zero', a.start, b.end, 'E103')
         if isinstance(a.expr, ex.Num) and isinstance(b.expr, ex.Num):
             x, y = a.expr.value, b.expr.value
             if op == '/' and y == 0:

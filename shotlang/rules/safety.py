@@ -115,6 +115,6 @@ def non_positive(compiled: Compiled) -> Iterable[Diagnostic]:
                    (o.radius_m, ('obstacle', o.name, 'radius'), f'radius of {o.name}', 'm')]
     for value, key, words, unit in checks:
         if not value > 0:
-            span = smap.span(*key) or smap.span(*key[:-1])
+            span = smap.find(key, key[:-1], (*key[:2], 'fixed'), key[:2])
             yield make(compiled, span, 'E503', f'{words} is {value:g} {unit}'.rstrip() + '; it must be positive',
                        'give a value above zero')
