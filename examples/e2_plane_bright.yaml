@@ -1,8 +1,8 @@
 # yaml-language-server: $schema=../grammar/shot-script.schema.json
 #
 # E2 - Analysis of the perception module, bright variant (CineMPC paper, Scenario A,
-# Experiment 2): E1 (examples/e1_plane.yaml) re-run in an over-illuminated scene (exposure x1.4) and with a lens
-# deliberately set to blur the plane for the whole shot.
+# Experiment 2): E1 (examples/e1_plane.yaml) re-run in an over-illuminated scene (exposure
+# x1.4) and with a lens deliberately set to blur the plane for the whole shot.
 # Everything else - camera (Table II), constraints (Table III), dt = 0.2 s, N = 5, the plane's
 # path, the four sequences and their Table IV E1 weights - is E1 unchanged; see e1_plane.yaml
 # for the numbers and their hand check.
