@@ -133,12 +133,12 @@ def _explain(args: argparse.Namespace) -> int:
         for r in all_rules():
             print(f'{r.code}  {r.severity:<7}  {r.name:<24}  {r.summary}')
         return 0
-    r = get_rule(args.code)
-    if r is None:
+    found = get_rule(args.code)
+    if found is None:
         known = ', '.join(x.code for x in all_rules())
         print(f'shot: error: unknown diagnostic code {args.code!r} (known: {known})', file=sys.stderr)
         return 1
-    print(r.explain())
+    print(found.explain())
     return 0
 
 

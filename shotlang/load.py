@@ -107,7 +107,7 @@ _INT = re.compile(r'^[-+]?(0|[1-9][0-9_]*)$')
 
 
 def _scalar(node: ScalarNode) -> Any:
-    tag, text = node.tag, node.value
+    tag, text = node.tag or '', node.value
     try:
         if tag.endswith(':null'):
             return None
@@ -134,7 +134,7 @@ def _open_parens(node: Any) -> int:
 
 
 def _is_empty(node: Any) -> bool:
-    return isinstance(node, ScalarNode) and node.tag.endswith(':null') and node.value == ''
+    return isinstance(node, ScalarNode) and (node.tag or '').endswith(':null') and node.value == ''
 
 
 class _Builder:
@@ -323,10 +323,11 @@ def loads(text: str, path: str = '<string>') -> Script:
         return script
     name = root.get('shot')
     script.name = str(name.value) if name is not None else ''
-    for tname, tnode in (root.get('targets').items() if root.get('targets') else []):
+    targets, obstacles = root.get('targets'), root.get('obstacles')
+    for tname, tnode in (targets.items() if targets is not None else []):
         cls = tnode.get('class')
         script.targets.append(TargetDecl(tname, str(cls.value) if cls else '', tnode, tnode.key_span or tnode.span))
-    for oname, onode in (root.get('obstacles').items() if root.get('obstacles') else []):
+    for oname, onode in (obstacles.items() if obstacles is not None else []):
         cls = onode.get('class')
         script.obstacles.append(ObstacleDecl(oname, str(cls.value) if cls else 'obstacle', onode,
                                              onode.key_span or onode.span))

@@ -74,7 +74,7 @@ _TYPE_WORDS = {'object': 'a mapping (key: value)', 'array': 'a list', 'string': 
 
 def _expected_type(t: Any) -> str:
     if isinstance(t, list):
-        return ' or '.join(_TYPE_WORDS.get(x, x) for x in t)
+        return ' or '.join(_TYPE_WORDS.get(str(x), str(x)) for x in t)
     return _TYPE_WORDS.get(t, str(t))
 
 

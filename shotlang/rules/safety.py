@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import Any
 
 from shotlang.compile import Compiled
 from shotlang.diagnostics import Diagnostic
@@ -95,7 +96,7 @@ def non_positive(compiled: Compiled) -> Iterable[Diagnostic]:
     plan = compiled.plan
     assert plan is not None
     smap = compiled.source_map
-    checks = [(seg.duration_s, ('seq', i, 'duration'), f'duration of sequence `{seg.name}`', 's')
+    checks: list[tuple[float, tuple[Any, ...], str, str]] = [(seg.duration_s, ('seq', i, 'duration'), f'duration of sequence `{seg.name}`', 's')
               for i, seg in enumerate(plan.segments)]
     checks.append((plan.controller.dt_s, ('controller', 'dt'), 'controller dt', 's'))
     cam = plan.camera
