@@ -128,7 +128,10 @@ def _rerun_mpc(plan: Plan, ticks: list[Tick]) -> dict[str, Any]:
     dt, n = plan.controller.dt_s, plan.controller.horizon_steps
     t_flown = np.array([tk.t_s for tk in ticks])
     p_flown = np.array([tk.vehicle.p_world for tk in ticks])
-    flown_dev, plan_dev, times, statuses = [], [], [], {}
+    flown_dev: list[float] = []
+    plan_dev: list[float] = []
+    times: list[float] = []
+    statuses: dict[str, int] = {}
     for tk in ticks:
         targets = tk.targets_est or tk.targets_true
         preds = {t.name: TargetPrediction.constant_velocity(t, dt, n) for t in targets}

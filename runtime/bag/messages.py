@@ -73,12 +73,12 @@ def rotation(q: Any) -> Array:
     return Rotation.from_quat(xyzw).as_matrix()
 
 
-def point(p: Array) -> Any:
+def point(p: Array | Sequence[float]) -> Any:
     """geometry_msgs/Point."""
     return _t()['geometry_msgs/msg/Point'](x=float(p[0]), y=float(p[1]), z=float(p[2]))
 
 
-def vector3(v: Array) -> Any:
+def vector3(v: Array | Sequence[float]) -> Any:
     """geometry_msgs/Vector3."""
     return _t()['geometry_msgs/msg/Vector3'](x=float(v[0]), y=float(v[1]), z=float(v[2]))
 
@@ -309,9 +309,9 @@ def rgb_of(msg: Any) -> NDArray[np.uint8]:
     if hasattr(msg, 'format'):
         img = cv2.imdecode(np.asarray(msg.data, dtype=np.uint8), cv2.IMREAD_COLOR)
         if img is None:
-            what = f'compressed image ({msg.format!r})'
-            raise BagError(f'{what} could not be decoded')
-        return cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
+            bad = f'compressed image ({msg.format!r}) could not be decoded'
+            raise BagError(bad)
+        return np.asarray(cv2.cvtColor(img, cv2.COLOR_BGR2RGB), dtype=np.uint8)
     h, w, enc = int(msg.height), int(msg.width), msg.encoding.lower()
     channels = {'rgb8': 3, 'bgr8': 3, 'mono8': 1, 'rgba8': 4, 'bgra8': 4}
     if enc not in channels:
@@ -321,12 +321,14 @@ def rgb_of(msg: Any) -> NDArray[np.uint8]:
     step = int(msg.step) or w * n
     raw = np.asarray(msg.data, dtype=np.uint8).reshape(h, step)[:, : w * n].reshape(h, w, n)
     if enc == 'rgb8':
-        return raw
-    if enc == 'mono8':
-        return np.repeat(raw, 3, axis=2)
-    if enc == 'bgr8':
-        return raw[:, :, ::-1]
-    return raw[:, :, [0, 1, 2]] if enc == 'rgba8' else raw[:, :, [2, 1, 0]]
+        out = raw
+    elif enc == 'mono8':
+        out = np.repeat(raw, 3, axis=2)
+    elif enc == 'bgr8':
+        out = raw[:, :, ::-1]
+    else:
+        out = raw[:, :, [0, 1, 2]] if enc == 'rgba8' else raw[:, :, [2, 1, 0]]
+    return np.asarray(out, dtype=np.uint8)
 
 
 def depth_of(msg: Any) -> NDArray[np.float32]:

@@ -126,7 +126,7 @@ def goal_points(plan: Plan, t_s: float, vehicle: VehicleState,
             for ft in seg.frame]
 
 
-def annotations(stamp_ns: int, plan: Plan, t_s: float, vehicle: VehicleState, targets: Sequence[TargetState],
+def image_annotations(stamp_ns: int, plan: Plan, t_s: float, vehicle: VehicleState, targets: Sequence[TargetState],
                 detections: Sequence[Detection]) -> Any:
     """foxglove_msgs/ImageAnnotations on the cine image: thirds grid, goal points, cine detections."""
     T = m._t()

@@ -264,8 +264,8 @@ def _read(reader: AnyReader, path: Path, tmap: TopicMap, dt_s: float | None, fra
             raw[role].append((_header_stamp(msg, log_ns), msg))
     except (AnyReaderError, Reader1Error, Reader2Error, SerdeError, ValueError, OSError) as err:
         problems.append(f'{path}: reading stopped early: {err}')
-    for topic, err in bad.items():
-        problems.append(f'{path}: topic {topic}: unreadable messages skipped ({err})')
+    for topic, first in bad.items():
+        problems.append(f'{path}: topic {topic}: unreadable messages skipped ({first})')
     series = {role: _Series(items) for role, items in raw.items()}
     counts = {roles[r]: len(s) for r, s in series.items() if len(s)}
     script = series['script'].msgs[0].data if len(series['script']) else ''

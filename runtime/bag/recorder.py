@@ -216,8 +216,8 @@ class Recorder:
             self._write('/markers', ns, overlays.markers(ns, plan, vehicle, K_cine, tick.targets_true,
                                                          tick.targets_est))
             cine_ns = self._stamp(tick.cine_frame.stamp_s) if tick.cine_frame is not None else ns
-            self._write('/cine/annotations', cine_ns, overlays.annotations(cine_ns, plan, tick.t_s, vehicle, seen,
-                                                                           tick.detections))
+            self._write('/cine/annotations', cine_ns,
+                        overlays.image_annotations(cine_ns, plan, tick.t_s, vehicle, seen, tick.detections))
         self.ticks_written += 1
         self._flush()
 

@@ -60,7 +60,7 @@ def test_frames_come_back_with_pixels_depth_k_and_pose(read_back: list[Tick], fl
         assert fb.camera == fa.camera and fb.stamp_s == pytest.approx(fa.stamp_s)
         assert np.array_equal(fa.rgb, fb.rgb)
         assert _close(fa.K, fb.K) and _close(fa.R_wc, fb.R_wc) and _close(fa.p_world, fb.p_world)
-    assert np.array_equal(flight_ticks[3].perception_frame.depth_m, read_back[3].perception_frame.depth_m)  # type: ignore[union-attr]
+    assert np.array_equal(flight_ticks[3].perception_frame.depth_m, read_back[3].perception_frame.depth_m)  # type: ignore[union-attr, arg-type]
 
 
 def test_cine_depth_is_kept_only_when_asked(read_back: list[Tick], tmp_path: Path, plan: Plan,
@@ -69,7 +69,7 @@ def test_cine_depth_is_kept_only_when_asked(read_back: list[Tick], tmp_path: Pat
 
     kept = read_flight(record(tmp_path / 'deep', plan, flight_ticks[:2], cine_depth=True)).ticks[1].cine_frame
     assert read_back[1].cine_frame is not None and read_back[1].cine_frame.depth_m is None
-    assert kept is not None and np.array_equal(kept.depth_m, flight_ticks[1].cine_frame.depth_m)  # type: ignore[union-attr]
+    assert kept is not None and np.array_equal(kept.depth_m, flight_ticks[1].cine_frame.depth_m)  # type: ignore[union-attr, arg-type]
 
 
 def test_detections_and_setpoints_come_back(read_back: list[Tick], flight_ticks: list[Tick]) -> None:
