@@ -638,6 +638,8 @@ class _Compiler:
                         did_you_mean(tname, self.target_names))
             return None
         angle = node.get('angle')
+        if angle is not None:
+            self.smap.spans[(*key, 'angle')] = angle.span
         az: ex.Expr | None = ex.Num(0.0)
         el: ex.Expr | None = ex.Num(0.0)
         if angle is not None and isinstance(angle.value, str):

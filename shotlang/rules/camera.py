@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 
 from shotlang import expr as ex
@@ -74,10 +75,12 @@ def _ramp_rate(expr: ex.Expr, duration_s: float) -> float | None:
 
 @rule('E302', 'ramp-too-fast')
 def ramp_too_fast(compiled: Compiled) -> Iterable[Diagnostic]:
-    """A focal-length ramp faster than the lens's rate limit over the sequence's duration.
+    """A ramp faster than its rate limit can follow over the sequence's duration.
 
-    ``ramp(a, b)`` changes at |b − a| / duration (``ease`` peaks at 1.5 times that); the lens
-    cannot zoom faster than its ``rate``, so the shot would lag behind the script.
+    ``ramp(a, b)`` changes at |b − a| / duration (``ease`` peaks at 1.5 times that).  A
+    focal-length goal is limited by the lens's zoom ``rate``; a viewpoint that moves (a ramped
+    azimuth, elevation or distance at a set distance) by the drone's ``max_velocity`` along
+    the path it implies around the target.  A faster ramp makes the shot lag behind the script.
 
     Failing::
 
@@ -113,6 +116,37 @@ def ramp_too_fast(compiled: Compiled) -> Iterable[Diagnostic]:
             yield make(compiled, span, 'E302',
                        f'sequence `{seg.name}` changes the focal length at {mm(need)}/s, but the lens zooms at most '
                        f'{mm(avail)}/s', f'make the sequence at least {slowest:.3g} s long, or ramp over a smaller range')
+    yield from _view_too_fast(compiled)
+
+
+def _view_too_fast(compiled: Compiled) -> Iterable[Diagnostic]:
+    """Speed the drone needs to follow a moving viewpoint (relative to the target), against max_velocity."""
+    plan = compiled.plan
+    assert plan is not None
+    vmax = plan.drone.velocity_max_m_s
+    n = 100
+    progress = tuple(k / n for k in range(n + 1))
+    for i, seg in enumerate(plan.segments):
+        if seg.duration_s <= 0:
+            continue
+        for j, view in enumerate(seg.view):
+            if view.distance_m is None:
+                continue
+            series = [samples(e, seg, progress=progress) for e in (view.distance_m, view.azimuth_rad, view.elevation_rad)]
+            if any(s is None for s in series):
+                continue
+            d, az, el = ([v for _, v in s] if len(s) > 1 else [s[0][1]] * (n + 1) for s in series)  # type: ignore[union-attr]
+            pts = [(r * math.cos(e) * math.cos(a), r * math.cos(e) * math.sin(a), r * math.sin(e))
+                   for r, a, e in zip(d, az, el, strict=True)]
+            dt = seg.duration_s / n
+            need = max(math.dist(p, q) / dt for p, q in zip(pts, pts[1:], strict=False))
+            if need > vmax * (1 + 1e-6):
+                key = next((k for k in ('azimuth', 'elevation', 'distance')
+                            if compiled.source_map.span('seq', i, 'view', j, k) is not None), 'distance')
+                yield make(compiled, compiled.source_map.span('seq', i, 'view', j, key), 'E302',
+                           f'sequence `{seg.name}`: the viewpoint around {view.target} moves at {need:.3g} m/s, but the '
+                           f'drone flies at most {vmax:g} m/s',
+                           f'make the sequence at least {need / vmax * seg.duration_s:.3g} s long, or move less')
 
 
 @rule('E304', 'inverted-range')

@@ -119,3 +119,50 @@ def non_positive(compiled: Compiled) -> Iterable[Diagnostic]:
             span = smap.find(key, key[:-1], (*key[:2], 'fixed'), key[:2])
             yield make(compiled, span, 'E503', f'{words} is {value:g} {unit}'.rstrip() + '; it must be positive',
                        'give a value above zero')
+
+
+@rule('E305', 'view-beyond-gimbal')
+def view_beyond_gimbal(compiled: Compiled) -> Iterable[Diagnostic]:
+    """A viewpoint elevation the gimbal cannot pitch to (e.g. ``overhead`` with a gimbal that stops at 60°).
+
+    To see a target from elevation e the camera pitches down by about e; composition can
+    shift the target by at most half the vertical field of view at the widest focal length,
+    atan(sensor height / (2 f_min)).  Beyond that slack the target leaves the frame.
+
+    Failing::
+
+        sequences:
+          - name: cowboy-shot
+            duration: 12s
+            view: {target: actor, angle: overhead, distance: 8m}
+
+    Fixed::
+
+        sequences:
+          - name: cowboy-shot
+            duration: 12s
+            view: {target: actor, angle: high-angle, distance: 8m}
+    """
+    import math
+
+    plan = compiled.plan
+    assert plan is not None
+    d, cam = plan.drone, plan.camera
+    if cam.focal_length_m.min <= 0:
+        return
+    slack = math.atan(cam.sensor_height_m / (2 * cam.focal_length_m.min))
+    for i, seg in enumerate(plan.segments):
+        for j, v in enumerate(seg.view):
+            vals = samples(v.elevation_rad, seg)
+            if not vals:
+                continue
+            for _, e in vals:
+                if e > d.gimbal_pitch_max_rad + slack or e < d.gimbal_pitch_min_rad - slack:
+                    deg = math.degrees
+                    yield make(compiled, compiled.source_map.find(('seq', i, 'view', j, 'elevation'),
+                                                                  ('seq', i, 'view', j, 'angle'),
+                                                                  ('seq', i, 'view', j)), 'E305',
+                               f'sequence `{seg.name}` views {v.target} from elevation {deg(e):.3g}°, but the gimbal '
+                               f'pitches {deg(d.gimbal_pitch_min_rad):.3g}° to {deg(d.gimbal_pitch_max_rad):.3g}° '
+                               f'(±{deg(slack):.3g}° of frame)', 'choose a lower elevation or widen the gimbal pitch range')
+                    break
