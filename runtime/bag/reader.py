@@ -26,6 +26,7 @@ from rosbags.typesys import TypesysError
 from runtime.bag import messages as m
 from runtime.bag.errors import BagError
 from runtime.bag.recovery import Recovered, recover
+from runtime.bag.types import typestore
 from runtime.frame import CameraFrame
 from runtime.state import VehicleState
 from runtime.tick import SolveSummary, Tick
@@ -59,6 +60,31 @@ MAVROS_REALSENSE: dict[str, str] = {
     'perception_color': '/camera/color/image_raw',
     'perception_depth': '/camera/aligned_depth_to_color/image_raw',
     'perception_info': '/camera/color/camera_info',
+}
+
+_IMAGE = ('sensor_msgs/msg/Image', 'sensor_msgs/msg/CompressedImage')
+_INFO = ('sensor_msgs/msg/CameraInfo',)
+#: Message types each role can be read from.
+ROLE_TYPES: dict[str, tuple[str, ...]] = {
+    'script': ('std_msgs/msg/String',),
+    'plan': ('std_msgs/msg/String',),
+    'sequence': ('shotlang_msgs/msg/Sequence',),
+    'odom': ('nav_msgs/msg/Odometry',),
+    'tf': ('tf2_msgs/msg/TFMessage',),
+    'tf_static': ('tf2_msgs/msg/TFMessage',),
+    'lens': ('shotlang_msgs/msg/LensState',),
+    'mpc_status': ('shotlang_msgs/msg/MpcStatus',),
+    'mpc_plan': ('nav_msgs/msg/Path',),
+    'targets_truth': ('shotlang_msgs/msg/TargetEstimateArray',),
+    'targets_est': ('shotlang_msgs/msg/TargetEstimateArray',),
+    'detections': ('shotlang_msgs/msg/DetectionArray',),
+    'setpoints': ('shotlang_msgs/msg/VehicleSetpointArray',),
+    'cine_image': _IMAGE,
+    'cine_info': _INFO,
+    'cine_depth': ('sensor_msgs/msg/Image',),
+    'perception_color': _IMAGE,
+    'perception_depth': ('sensor_msgs/msg/Image',),
+    'perception_info': _INFO,
 }
 
 _IMAGE_ROLES = frozenset({'cine_image', 'cine_depth', 'perception_color', 'perception_depth'})
@@ -179,7 +205,8 @@ def _open(path: Path, problems: list[str]) -> tuple[AnyReader, Path, Recovered |
         if files and (path / 'metadata.yaml').exists():
             target = files[0]
     try:
-        reader = AnyReader([target])
+        # The default typestore decodes bags recorded without message definitions (old sqlite3 bags).
+        reader = AnyReader([target], default_typestore=typestore())
         reader.open()
         return reader, target, None, None
     except FileNotFoundError as err:
@@ -237,7 +264,7 @@ def _read(reader: AnyReader, path: Path, tmap: TopicMap, dt_s: float | None, fra
           recovered: Recovered | None) -> Flight:
     roles = {role: tmap.topic(role) for role in DEFAULT_TOPICS}
     by_topic = {c.topic: c for c in reader.connections}
-    wanted = {}
+    wanted: dict[str, list[str]] = {}
     for role, topic in roles.items():
         if role in _IMAGE_ROLES and not frames:
             continue
@@ -247,21 +274,25 @@ def _read(reader: AnyReader, path: Path, tmap: TopicMap, dt_s: float | None, fra
         if conn.msgtype not in reader.typestore.fielddefs:
             problems.append(f'{path}: topic {topic} has type {conn.msgtype!r} without a definition; skipped')
             continue
-        wanted[conn.topic] = role
+        if conn.msgtype not in ROLE_TYPES[role]:
+            problems.append(f'{path}: topic {topic} has type {conn.msgtype!r}, expected '
+                            f'{" or ".join(ROLE_TYPES[role])} for {role}; skipped')
+            continue
+        wanted.setdefault(conn.topic, []).append(role)
     conns = [c for c in reader.connections if c.topic in wanted]
     raw: dict[str, list[tuple[int, Any]]] = {role: [] for role in DEFAULT_TOPICS}
     skipped = 0
     bad: dict[str, str] = {}
     try:
         for conn, log_ns, data in (reader.messages(connections=conns) if conns else ()):  # () would read all
-            role = wanted[conn.topic]
             try:
                 msg = reader.deserialize(data, conn.msgtype)
             except (AnyReaderError, SerdeError, ValueError, IndexError, KeyError, AssertionError) as err:
                 skipped += 1
                 bad.setdefault(conn.topic, str(err) or type(err).__name__)
                 continue
-            raw[role].append((_header_stamp(msg, log_ns), msg))
+            for role in wanted[conn.topic]:
+                raw[role].append((_header_stamp(msg, log_ns), msg))
     except (AnyReaderError, Reader1Error, Reader2Error, SerdeError, ValueError, OSError) as err:
         problems.append(f'{path}: reading stopped early: {err}')
     for topic, first in bad.items():

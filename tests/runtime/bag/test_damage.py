@@ -167,3 +167,16 @@ def test_bag_info_of_a_killed_recording_warns_and_lists_what_is_there(killed: Pa
     text = bag_info(killed)
     assert 'script:   dolly-zoom' in text and 'warning:' in text
     assert any(line.split()[:2] == ['/drone/odom', '12'] for line in text.splitlines())
+
+
+def test_topic_of_an_unexpected_type_is_skipped_with_a_line(tmp_path: Path, plan: Plan) -> None:
+    from rosbags.rosbag2 import Writer
+
+    from runtime.bag.types import typestore
+
+    bag = tmp_path / 'pose'
+    with Writer(bag, version=9) as w:
+        w.add_connection('/drone/odom', 'geometry_msgs/msg/PoseStamped', typestore=typestore())
+    with pytest.raises(ReplayError, match="/drone/odom has type 'geometry_msgs/msg/PoseStamped', expected "
+                                          "nav_msgs/msg/Odometry for odom; skipped"):
+        replay(bag, plan, report=False)

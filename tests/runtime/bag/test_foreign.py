@@ -149,3 +149,11 @@ def test_foreign_bag_without_topic_map_has_nothing_to_replay(mavros_bag: Path, p
 
     with pytest.raises(ReplayError, match='no odometry on /drone/odom'):
         replay(mavros_bag, plan, report=False)
+
+
+def test_one_topic_can_serve_two_roles(mavros_bag: Path) -> None:
+    tmap = TopicMap.parse(['preset=mavros-realsense', 'cine_image=/camera/color/image_raw',
+                           'cine_info=/camera/color/camera_info'])
+    tick = read_flight(mavros_bag, tmap, dt_s=0.3).ticks[0]
+    assert tick.cine_frame is not None and tick.perception_frame is not None
+    assert tick.cine_frame.rgb.shape == tick.perception_frame.rgb.shape == (36, 64, 3)
