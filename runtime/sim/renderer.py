@@ -198,17 +198,28 @@ class Renderer:
         # Pixel centres sit at integer coordinates, as in OpenCV's drawing and in optics.project.
         u = np.arange(W, dtype=np.float32)
         v = np.arange(H, dtype=np.float32)
-        dz = np.float32(row[0]) * u[None, :] + (np.float32(row[1]) * v + np.float32(row[2]))[:, None]
         height = float(c[2])
+        # Without camera roll (always so for the gimbal's yaw/pitch) the ray's z depends on the
+        # row only, and so do the ground's depth, its mip level and its haze.
+        no_roll = abs(float(row[0])) < 1e-12
+        if no_roll:
+            dz = (row[1] * v.astype(np.float64) + row[2])[:, None]
+        else:
+            dz = np.float32(row[0]) * u[None, :] + (np.float32(row[1]) * v + np.float32(row[2]))[:, None]
         # Ground depth -h/dz where the ray goes down; the sky keeps 0.
-        depth = np.float32(-height) / np.minimum(dz, np.float32(-1e-12)) if height > 0.0 else np.zeros((H, W), np.float32)
-        depth = np.where(dz < 0.0, depth, np.float32(0.0)).astype(np.float32)
+        if height > 0.0:
+            depth = np.where(dz < 0.0, -height / np.minimum(dz, -1e-12), 0.0).astype(np.float32)
+        else:
+            depth = np.zeros(dz.shape, np.float32)
         rays = R_wo @ Kinv @ np.stack([np.full(H, K[0, 2]), v, np.ones(H)])
         elev = np.clip(rays[2] / np.linalg.norm(rays, axis=0), 0.0, 1.0) ** 0.6
         sky_rows = SKY_HORIZON_RGB[None, :] * (1 - elev[:, None]) + SKY_ZENITH_RGB[None, :] * elev[:, None]
         rgb = cv2.resize(sky_rows[:, None, :].astype(np.uint8), (W, H), interpolation=cv2.INTER_NEAREST)
-        ground = (depth > 0.0).astype(np.uint8)
-        if not ground.any():
+        depth_rows = depth
+        if no_roll:
+            depth = np.repeat(depth, W, axis=1)
+        ground = (depth > 0.0).view(np.uint8)
+        if not depth_rows.any():
             return rgb, depth
         # Ground texture through the plane's homography: pixel → (x, y) on z = 0 → texel.
         P = K @ np.hstack([R_ow, (-R_ow @ c)[:, None]])
@@ -218,9 +229,11 @@ class Renderer:
         # (no aliasing far away, and small textures are fast to sample).
         texel_depth_m = K[0, 0] * TEXEL_M
         top = len(self._mips) - 1
-        with np.errstate(divide='ignore'):
-            level = np.clip(np.floor(np.log2(np.maximum(depth, 1e-9) / texel_depth_m) + 0.5), 0, top).astype(np.uint8)
+        level = np.clip(np.floor(np.log2(np.maximum(depth_rows, 1e-9) / texel_depth_m) + 0.5), 0, top).astype(np.uint8)
         row_lo, row_hi = level.min(axis=1), level.max(axis=1)
+        if no_roll:
+            row_lo = np.where(depth_rows[:, 0] > 0.0, row_lo, 255)  # sky rows belong to no band
+            row_hi = row_lo
         for lv in range(top + 1):
             rows = np.flatnonzero((row_lo <= lv) & (row_hi >= lv))
             if rows.size == 0:
@@ -234,7 +247,9 @@ class Renderer:
                 gnd[r0:r1] = part  # the whole band is this level (always so without camera roll)
             else:
                 cv2.copyTo(part, (level[r0:r1] == lv).view(np.uint8), gnd[r0:r1])
-        haze = cv2.exp(depth * np.float32(-1.0 / HAZE_DISTANCE_M))
+        haze = cv2.exp(depth_rows * np.float32(-1.0 / HAZE_DISTANCE_M))
+        if no_roll:
+            haze = np.repeat(haze, W, axis=1)
         gnd = cv2.blendLinear(gnd, self._haze_image(W, H), haze, np.float32(1.0) - haze)
         cv2.copyTo(gnd, ground, rgb)
         return rgb, depth
@@ -332,13 +347,20 @@ class Renderer:
                 cb, mb = self._blur_layer(small, layer_small == -k, COC_LAYER_PX[k - 1] * self.scale / work)
                 front_c = front_c * (1.0 - mb[..., None]) + cb
                 front_a = front_a * (1.0 - mb) + mb
-        out = cv2.convertScaleAbs(cv2.resize(behind, (W, H), interpolation=cv2.INTER_LINEAR))
+        out = cv2.resize(cv2.convertScaleAbs(behind), (W, H), interpolation=cv2.INTER_LINEAR)
         cv2.copyTo(rgb, (layer == 0).view(np.uint8), out)
         if front_c is not None and front_a.max() > 1e-3:
-            colour = front_c / np.maximum(front_a, np.float32(1e-6))[..., None]
-            fa = cv2.resize(front_a, (W, H), interpolation=cv2.INTER_LINEAR)
-            fc = cv2.convertScaleAbs(cv2.resize(colour, (W, H), interpolation=cv2.INTER_LINEAR))
-            out = cv2.blendLinear(out, fc, np.float32(1.0) - fa, fa)
+            # Composite the blurred foreground only where it reaches (usually a small region).
+            vs, us = np.nonzero(front_a > 1e-3)
+            v0, v1 = max(0, vs.min() - 1), min(Hh, vs.max() + 2)
+            u0, u1 = max(0, us.min() - 1), min(Wh, us.max() + 2)
+            a_roi = front_a[v0:v1, u0:u1]
+            colour = front_c[v0:v1, u0:u1] / np.maximum(a_roi, np.float32(1e-6))[..., None]
+            V0, V1, U0, U1 = v0 * work, min(H, v1 * work), u0 * work, min(W, u1 * work)
+            size = (U1 - U0, V1 - V0)
+            fa = cv2.resize(a_roi, size, interpolation=cv2.INTER_LINEAR)
+            fc = cv2.resize(cv2.convertScaleAbs(colour), size, interpolation=cv2.INTER_LINEAR)
+            out[V0:V1, U0:U1] = cv2.blendLinear(out[V0:V1, U0:U1], fc, np.float32(1.0) - fa, fa)
         return out
 
     @staticmethod
