@@ -17,6 +17,8 @@ from shotlang.plan import Plan
 
 #: Largest constraint violation accepted in a returned solution (scaled constraint units).
 FEASIBILITY_TOL = 1e-4
+#: Boxes closer than this (px) still count as side by side when the occlusion rule is chosen.
+OCCLUSION_TOUCH_PX = 2.0
 
 
 class Controller:
@@ -53,10 +55,14 @@ class Controller:
                 self._problems[window] = problem
                 self._paths[window] = SolverPath(problem, self.solver, plan.controller.max_cpu_time_s)
         self._prev: tuple[float, np.ndarray, np.ndarray] | None = None
+        self._occ_memory: dict[int, int] = {}
+        self._prev_fallback = False
 
     def reset(self) -> None:
-        """Forget the previous solution (the next tick starts cold)."""
+        """Forget the previous solution and occlusion ordering (the next tick starts cold)."""
         self._prev = None
+        self._occ_memory = {}
+        self._prev_fallback = False
 
     def step(self, t_s: float, vehicle: VehicleState, predictions: Mapping[str, TargetPrediction]) -> MpcResult:
         """The optimal N-step plan from ``vehicle`` at plan time ``t_s`` (or a fallback, never NaN)."""
@@ -96,6 +102,8 @@ class Controller:
             w = pack(X, U)
             fallback = True
         self._prev = (t_s, X, U)
+        self._prev_fallback = fallback
+        objective = float(problem.objective(w, params))
         costs = np.asarray(problem.costs(w, params), float)
         if not np.all(np.isfinite(costs)):
             costs = np.where(np.isfinite(costs), costs, 0.0)
@@ -115,6 +123,7 @@ class Controller:
             cost_terms={key: costs[:, i].copy() for i, key in enumerate(COST_TERMS)},
             iterations=out.iterations,
             solve_time_s=out.wall_time_s,
+            objective=objective if np.isfinite(objective) else float('inf'),
             solver_message=out.message,
             segments=tuple(plan.segments[s].name for s in seg_idx),
         )
@@ -164,23 +173,30 @@ class Controller:
             return occ
         boxes = self._boxes_now(x, target_p0)
         names = [o.name for o in self._occluders]
+        memory: dict[int, int] = {}
         for q, (i, j) in enumerate(self._pairs):
             bi, bj = boxes[i], boxes[j]
             if bi[4] <= 0 or bj[4] <= 0:
                 continue
+            # A pair ordered on the previous tick stays ordered while its boxes are still side by
+            # side, even if they are vertically apart for a moment (otherwise the rule of eq. occ2
+            # drops out while the drone passes over or under one of them, and they then overlap).
             vertical_overlap = bi[2] < bj[3] and bj[2] < bi[3]
-            if not vertical_overlap:
+            if not vertical_overlap and q not in self._occ_memory:
                 continue
-            if bi[1] < bj[0]:
+            # The tolerance keeps the rule on while the previous tick held the boxes exactly touching.
+            if bi[1] <= bj[0] + OCCLUSION_TOUCH_PX and self._occ_memory.get(q, 0) == 0:
                 col = 0  # i left of j: keep u_right(i) ≤ u_left(j)
-            elif bj[1] < bi[0]:
+            elif bj[1] <= bi[0] + OCCLUSION_TOUCH_PX and self._occ_memory.get(q, 1) == 1:
                 col = 1
             else:
                 continue  # already overlapping: the rule of eq. occ2 does not apply
+            memory[q] = col
             for k in range(1, self.N + 1):
                 listed = self.plan.segments[seg_idx[k]].avoid_occlusion
                 if names[i] in listed and names[j] in listed:
                     occ[k, q, col] = 1.0
+        self._occ_memory = memory
         return occ
 
     def _initial_guess(self, t_s: float, x_init: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -211,9 +227,13 @@ class Controller:
         return X
 
     def _fallback_plan(self, t_s: float, x_init: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """The previous plan's inputs shifted and replayed from the current state, then braking; else a hold."""
+        """The previous solution's inputs shifted and replayed from the current state, then braking.
+
+        Without a previous solution, or when the previous tick was already a fallback (a stale plan
+        is not replayed twice), a hold: brake to rest, gimbal and lens still.
+        """
         N = self.N
-        if self._prev is None:
+        if self._prev is None or self._prev_fallback:
             U = np.zeros((N, dyn.NU))
             return self._rollout(x_init, U, brake_from=0), U
         t_prev, _, Up = self._prev
@@ -223,4 +243,4 @@ class Controller:
         return X, U
 
 
-__all__ = ['FEASIBILITY_TOL', 'Controller']
+__all__ = ['FEASIBILITY_TOL', 'OCCLUSION_TOUCH_PX', 'Controller']

@@ -7,6 +7,7 @@ body FLU), v_f (m/s), v_F (m/s), v_A (1/s).  Works on CasADi symbols and NumPy a
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import casadi as ca
@@ -33,11 +34,13 @@ def _hat(w: Any, lib: Any) -> Any:
     return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
 
 
-def _rodrigues_coefficients(theta2: Any, lib: Any) -> tuple[Any, Any]:
-    """(sinθ/θ, (1 − cosθ)/θ²) of θ² = ‖w‖², smooth through θ = 0."""
+def _rodrigues_coefficients(theta2: Any, lib: Any, series_only: bool = False) -> tuple[Any, Any]:
+    """(sinθ/θ, (1 − cosθ)/θ²) of θ² = ‖w‖², smooth through θ = 0 (``series_only``: θ² < 0.25 is known)."""
     t2 = theta2
     a_series = 1 - t2 / 6 + t2**2 / 120 - t2**3 / 5040 + t2**4 / 362880 - t2**5 / 39916800
     b_series = 0.5 - t2 / 24 + t2**2 / 720 - t2**3 / 40320 + t2**4 / 3628800 - t2**5 / 479001600
+    if lib is ca and series_only:
+        return a_series, b_series
     if lib is ca:
         th = ca.sqrt(ca.fmax(t2, _SERIES_THETA2))
         a = ca.if_else(t2 < _SERIES_THETA2, a_series, ca.sin(th) / th)
@@ -49,21 +52,28 @@ def _rodrigues_coefficients(theta2: Any, lib: Any) -> tuple[Any, Any]:
     return np.sin(th) / th, (1 - np.cos(th)) / th**2
 
 
-def expm_so3(w: Any) -> Any:
-    """exp(w^): the rotation by angle ‖w‖ (rad) about w (Rodrigues' formula)."""
+def expm_so3(w: Any, max_angle_rad: float = math.inf) -> Any:
+    """exp(w^): the rotation by angle ‖w‖ (rad) about w (Rodrigues' formula).
+
+    When the caller knows ‖w‖ ≤ ``max_angle_rad`` < 0.5 (bounded gimbal rate), the symbolic
+    form is the series alone, a smaller graph with the same value to ~1e-14.
+    """
     lib = ca if isinstance(w, ca.SX | ca.MX | ca.DM) else np
     W = _hat(w, lib)
     theta2 = (w[0] * w[0] + w[1] * w[1] + w[2] * w[2]) if lib is ca else float(np.dot(w, w))
-    a, b = _rodrigues_coefficients(theta2, lib)
+    a, b = _rodrigues_coefficients(theta2, lib, series_only=max_angle_rad**2 < _SERIES_THETA2)
     eye = ca.DM.eye(3) if lib is ca else np.eye(3)
     return eye + a * W + b * (W @ W)
 
 
-def step(x: Any, u: Any, dt_s: float) -> Any:
-    """x_{k+1} from x_k and u_k over ΔT (paper eqs. dynamics_drone1, dynamics_drone2, dynamics_camera1)."""
+def step(x: Any, u: Any, dt_s: float, omega_max_rad_s: float = math.inf) -> Any:
+    """x_{k+1} from x_k and u_k over ΔT (paper eqs. dynamics_drone1, dynamics_drone2, dynamics_camera1).
+
+    ``omega_max_rad_s`` is the per-axis bound on Ω, if any (it lets the graph be smaller).
+    """
     if isinstance(x, ca.SX | ca.MX) or isinstance(u, ca.SX | ca.MX):
         p, v, Rk = x[P], x[V], ca.reshape(x[R], 3, 3)
-        R_next = Rk @ expm_so3(dt_s * u[OMEGA])
+        R_next = Rk @ expm_so3(dt_s * u[OMEGA], max_angle_rad=dt_s * omega_max_rad_s * math.sqrt(3.0))
         return ca.vertcat(p + dt_s * v, v + dt_s * u[ACC], ca.reshape(R_next, 9, 1), x[15:18] + dt_s * u[RATES])
     x = np.asarray(x, dtype=float)
     u = np.asarray(u, dtype=float)

@@ -23,8 +23,8 @@ Cost, per step, in the paper's units (the objective multiplies their sum by
   rotation term is the *squared* one, w_R ‖R_wc − R*_wc‖²_F = w_R · 2 (3 − tr(R*_wcᵀ R_wc))
   (identical to ‖R_dt − R*_dt‖²_F), plus w_d (d − d*)² in m².  It also holds the level-horizon
   penalty :data:`LEVEL_WEIGHT` · R[2, 1]² (R[2, 1]: world z of the camera's left axis; a real
-  gimbal has no roll, and a penalty rather than a constraint keeps a slightly rolled start
-  state feasible).
+  gimbal has no roll).  The horizon is also *constrained*: |R[2, 1]| ≤ :data:`LEVEL_TOL` from
+  step 1 on (a bound on the state, so cheap); a start rolled by up to ΔT·Ω_max still recovers.
 - J_f (eq. jf-cost): w_f (f − f*)² with f in **mm**, the unit the paper's weights are for.
 - total: J_DoF + J_im + J_p + J_f + :data:`INPUT_WEIGHT` · Σ (u_i / u_max,i)², a small input
   regularisation that makes the optimum unique where the shot leaves a direction free.
@@ -37,7 +37,10 @@ the target frame, the camera axes are x = −e, y = (sinα, −cosα, 0), z = x 
 Constraints: x_0 = current state (through its bounds); the dynamics; input bounds (eq. inputConstraints); state
 bounds (eq. stateConstraints: geofence, speed ‖v‖ ≤ v_max, intrinsic ranges, gimbal pitch via
 R[2, 0] = −sin(pitch)); collision (eq. collisionConstraints) ‖p − p_t‖ ≥ d_min from every
-target centre and, horizontally, d_min + radius from every obstacle axis; occlusion (eq. occ):
+target centre and, horizontally, d_min + radius from every obstacle axis, and at step N that
+distance plus the braking distance from the relative speed s, ΔT·s + s²/(2 a_max), so that the
+drone can still stop after the horizon (without it a short horizon steers into a
+constraint it can no longer satisfy one tick later); occlusion (eq. occ):
 for a pair (i, j) whose boxes at k_0 overlap vertically with i fully left of j, box i's right
 edge stays left of box j's left edge, a linear inequality in pixels switched on per step by a
 parameter.  Bounds and path constraints apply from step 1 on (step 0 is the measured state).
@@ -63,6 +66,8 @@ from shotlang.plan import Plan, Segment
 OBJECTIVE_SCALE = 1e-3
 #: Weight of R[2, 1]² (level horizon), paper units.
 LEVEL_WEIGHT = 1e4
+#: Bound on |R[2, 1]| from step 1 on: sin(0.1°), a level horizon for any practical purpose.
+LEVEL_TOL = math.sin(math.radians(0.1))
 #: Weight of the input regularisation Σ (u_i/u_max,i)², paper units (1 ≈ one px² of framing error).
 INPUT_WEIGHT = 1.0
 #: Unit of the focal length in J_f (the paper's weights are for mm).
@@ -156,6 +161,8 @@ class Problem:
     costs: ca.Function
     #: constraints(w, p) -> g, to check a returned point against lbg/ubg.
     constraints: ca.Function
+    #: objective(w, p) -> the objective in paper units (without OBJECTIVE_SCALE).
+    objective: ca.Function
     horizon_steps: int
 
     def bounds_with_initial_state(self, x_init: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -241,6 +248,12 @@ def _stage_cost(plan: Plan, seg: Segment, x: Any, t: Any, tp: dict[str, Any], tR
     return {'dof': j_dof, 'im': j_im, 'p': j_p, 'f': j_f}
 
 
+def _braking_margin(v_rel: Any, dt: float, drone: Any) -> Any:
+    """Distance (m) needed to stop from relative velocity ``v_rel``: one step of travel plus s²/(2 a_max)."""
+    speed = ca.sqrt(ca.dot(v_rel, v_rel) + 1e-4)
+    return dt * speed + speed * speed / (2.0 * drone.acceleration_max_m_s2)
+
+
 def input_scale(plan: Plan) -> np.ndarray:
     """u_max per input component (zero bounds count as 1 so the regularisation stays finite)."""
     d, cam = plan.drone, plan.camera
@@ -257,6 +270,7 @@ def bounds(plan: Plan) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     lbx[dyn.V], ubx[dyn.V] = -d.velocity_max_m_s, d.velocity_max_m_s
     # R[2, 0] = −sin(pitch), pitch positive down.
     lbx[dyn.R20], ubx[dyn.R20] = -math.sin(d.gimbal_pitch_max_rad), -math.sin(d.gimbal_pitch_min_rad)
+    lbx[dyn.R21], ubx[dyn.R21] = -LEVEL_TOL, LEVEL_TOL
     for i, lim in ((dyn.FOCAL, cam.focal_length_m), (dyn.FOCUS, cam.focus_distance_m), (dyn.APERTURE, cam.aperture_fnum)):
         lbx[i], ubx[i] = lim.min, lim.max
     amax, gmax = d.acceleration_max_m_s2, d.gimbal_rate_max_rad_s
@@ -307,6 +321,8 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
         tR = {tgt.name: ca.reshape(par[off + 9 * i: off + 9 * i + 9], 3, 3) for i, tgt in enumerate(targets)}
         off += 9 * sp.n_targets
         occ_coef = par[off: off + 2 * sp.n_pairs]
+        if k == 0:
+            prev_tp = tp
 
         terms = {'dof': ca.SX(0.0), 'im': ca.SX(0.0), 'p': ca.SX(0.0), 'f': ca.SX(0.0)}
         for s, seg in enumerate(segs):
@@ -325,7 +341,9 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
         # fatrop's structure detection wants, per stage, the dynamics gap and then the path
         # constraints of that stage's state; x_0 is fixed through its bounds at solve time.
         if k < N:
-            add(X[k + 1] - dyn.step(x, U[k], dt), 0.0, 0.0, True)
+            add(X[k + 1] - dyn.step(x, U[k], dt, drone.gimbal_rate_max_rad_s), 0.0, 0.0, True)
+        if k == N - 1:
+            prev_tp = tp
         if k >= 1:
             v = x[dyn.V]
             add(ca.dot(v, v) / drone.velocity_max_m_s**2, -np.inf, 1.0, False)
@@ -333,10 +351,16 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
             dmin = drone.safety_distance_m
             for tgt in targets:
                 d = p - tp[tgt.name]
-                add(ca.dot(d, d) / dmin**2, 1.0, np.inf, False)
+                radius = dmin
+                if k == N:
+                    radius = dmin + _braking_margin(v - (tp[tgt.name] - prev_tp[tgt.name]) / dt, dt, drone)
+                add(ca.dot(d, d) / radius**2, 1.0, np.inf, False)
             for obs in plan.obstacles:
                 d = p[0:2] - ca.DM(obs.position_world[0:2])
-                add(ca.dot(d, d) / (dmin + obs.radius_m) ** 2, 1.0, np.inf, False)
+                radius = dmin + obs.radius_m
+                if k == N:
+                    radius = radius + _braking_margin(v, dt, drone)
+                add(ca.dot(d, d) / radius**2, 1.0, np.inf, False)
             if pairs:
                 K = optics.calibration_matrix(cam, x[dyn.FOCAL])
                 Rwc = ca.reshape(x[dyn.R], 3, 3)
@@ -368,6 +392,7 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
     nlp = {'x': w, 'p': p_all, 'f': OBJECTIVE_SCALE * objective, 'g': ca.vertcat(*g)}
     costs = ca.Function('costs', [w, p_all], [ca.vertcat(*stage_costs)])
     constraints = ca.Function('constraints', [w, p_all], [nlp['g']])
+    objective_fn = ca.Function('objective', [w, p_all], [objective])
     return Problem(
         segment_indices=tuple(segment_indices),
         nlp=nlp,
@@ -379,6 +404,7 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
         step_params=sp,
         costs=costs,
         constraints=constraints,
+        objective=objective_fn,
         horizon_steps=N,
     )
 
@@ -406,6 +432,6 @@ def pack(X: np.ndarray, U: np.ndarray) -> np.ndarray:
     return np.concatenate(parts)
 
 
-__all__ = ['FOCAL_UNIT_M', 'INPUT_WEIGHT', 'LEVEL_WEIGHT', 'OBJECTIVE_SCALE', 'Occluder', 'Problem', 'StepParams',
+__all__ = ['FOCAL_UNIT_M', 'INPUT_WEIGHT', 'LEVEL_TOL', 'LEVEL_WEIGHT', 'OBJECTIVE_SCALE', 'Occluder', 'Problem', 'StepParams',
            'bounds', 'build_problem', 'input_scale', 'occluders', 'occlusion_pairs', 'pack', 'unpack',
            'viewpoint_rotation_tc']

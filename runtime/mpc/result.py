@@ -48,6 +48,8 @@ class MpcResult:
     cost_terms: dict[str, Array]
     iterations: int
     solve_time_s: float
+    #: The objective of the returned plan (paper units: Σ_{k≥1} J_k plus the input regularisation).
+    objective: float = 0.0
     #: The solver's own return status text (e.g. Ipopt's 'Solve_Succeeded').
     solver_message: str = ''
     #: Name of the sequence active at each step's own time.

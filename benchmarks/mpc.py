@@ -1,0 +1,212 @@
+"""MPC speed benchmark: per-tick solve time, iterations and failures of both solver paths, as JSON.
+
+Each scenario runs one closed loop driven by the Ipopt plan (the plant applies the first
+planned state, i.e. the MPC's own model with perfect knowledge of the targets); at every tick
+the fast path solves the *same* problem (same state, same predictions, its own warm start), so
+both paths are timed on identical ticks in the same run and their optima can be compared.
+
+Run: ``OMP_NUM_THREADS=1 python -m benchmarks.mpc [--ticks 240]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from runtime.mpc import Controller, MpcResult, SolveStatus
+from runtime.state import TargetPrediction, TargetState, VehicleState, camera_rotation, yaw_rotation
+from shotlang.expr import Binary, Distance, Num
+from shotlang.plan import (
+    ConstantVelocity,
+    ControllerSettings,
+    FocalLengthTerm,
+    FocusTerm,
+    FrameTerm,
+    ObstacleSpec,
+    Plan,
+    SceneSpec,
+    Segment,
+    Static,
+    TargetSpec,
+    ViewTerm,
+)
+from tests.plans import MM, cowboy_shot_plan, dolly_zoom_plan, person
+
+
+def target_state(plan: Plan, name: str, t_s: float) -> TargetState:
+    """Ground truth of a static or constant-velocity target at plan time ``t_s``."""
+    motion = plan.scene.motions[name]
+    R = yaw_rotation(plan.target(name).heading_rad)
+    if isinstance(motion, Static):
+        return TargetState(name, np.array(motion.position_world, float), np.zeros(3), R)
+    if isinstance(motion, ConstantVelocity):
+        v = np.array(motion.velocity_world, float)
+        return TargetState(name, np.array(motion.start_world, float) + t_s * v, v, R)
+    msg = f'benchmark scenes support static and constant-velocity targets, not {motion.kind!r}'
+    raise ValueError(msg)
+
+
+def predictions(plan: Plan, t_s: float) -> dict[str, TargetPrediction]:
+    """Perfect-knowledge predictions of every target over the horizon."""
+    c = plan.controller
+    return {t.name: TargetPrediction.constant_velocity(target_state(plan, t.name, t_s), c.dt_s, c.horizon_steps)
+            for t in plan.targets}
+
+
+def start_vehicle(plan: Plan) -> VehicleState:
+    """The vehicle at rest at the plan's start pose with the lens at its initial values."""
+    d, cam = plan.drone, plan.camera
+    return VehicleState(0.0, np.array(d.start_position_world, float), np.zeros(3),
+                        camera_rotation(d.start_yaw_rad, d.start_pitch_rad), cam.focal_length_m.initial,
+                        cam.focus_distance_m.initial, cam.aperture_fnum.initial)
+
+
+@dataclass
+class Loop:
+    """What a closed loop recorded, tick by tick."""
+
+    results: list[MpcResult] = field(default_factory=list)
+    vehicles: list[VehicleState] = field(default_factory=list)
+    shadow: list[MpcResult] = field(default_factory=list)
+
+
+def closed_loop(plan: Plan, ticks: int, vehicle: VehicleState | None = None, solver: str | None = None,
+                shadow_solver: str | None = None,
+                on_tick: Callable[[MpcResult], None] | None = None) -> Loop:
+    """Run ``ticks`` MPC ticks; the plant moves to the first planned state (the MPC's own model).
+
+    ``shadow_solver`` solves the same tick with the other path without driving the plant.
+    """
+    ctrl = Controller(plan, solver=solver)
+    shadow = Controller(plan, solver=shadow_solver) if shadow_solver else None
+    veh = vehicle if vehicle is not None else start_vehicle(plan)
+    loop = Loop()
+    t = 0.0
+    for _ in range(ticks):
+        pred = predictions(plan, t)
+        res = ctrl.step(t, veh, pred)
+        if shadow is not None:
+            loop.shadow.append(shadow.step(t, veh, pred))
+        loop.results.append(res)
+        loop.vehicles.append(veh)
+        if on_tick is not None:
+            on_tick(res)
+        t += plan.controller.dt_s
+        veh = replace(res.state_at(1), t_s=t)
+    loop.vehicles.append(veh)
+    return loop
+
+
+def with_controller(plan: Plan, horizon: int, solver: str) -> Plan:
+    """The plan with another horizon and solver."""
+    return replace(plan, controller=replace(plan.controller, horizon_steps=horizon, solver=solver))
+
+
+def one_target_plan(horizon: int = 5, solver: str = 'ipopt') -> Plan:
+    """E3, the paper's dolly zoom: cowboy shot 12 s, then 35 → 450 mm over 60 s, one cactus."""
+    return dolly_zoom_plan(solver=solver, horizon=horizon)
+
+
+def three_target_plan(horizon: int = 5, solver: str = 'ipopt', duration_s: float = 75.0) -> Plan:
+    """A walking actor framed from the front, a companion beside it, a parked car, two cacti (E4-like).
+
+    The three targets are kept mutually unoccluded (eq. occ) and every target and obstacle at
+    d_min (eq. collisionConstraints).
+    """
+    base = cowboy_shot_plan(solver=solver, horizon=horizon)
+    actor = person('actor', heading_rad=math.pi / 2)
+    friend = person('friend', heading_rad=math.pi / 2)
+    car = TargetSpec('car', 'car', 1.5, 1.8, {'center': (0.0, 0.0, 0.0), 'front': (2.0, 0.0, 0.0)}, 0.0, False)
+    obstacles = (ObstacleSpec('cactus-1', 'cactus', (3.0, 22.0, 0.0), 2.5, 0.4),
+                 ObstacleSpec('cactus-2', 'cactus', (-2.5, 34.0, 0.0), 2.5, 0.4))
+    seg = Segment(
+        name='walk',
+        t0_s=0.0,
+        t1_s=duration_s,
+        frame=(FrameTerm('actor', 'nose', Num(480.0), Num(180.0), 0.5, 1.0),
+               FrameTerm('actor', 'hips', Num(480.0), Num(360.0), 0.5, 1.0)),
+        focus=FocusTerm(Binary('-', Distance('actor'), Num(3.0)), None, 10.0, 0.0),
+        focal_length=FocalLengthTerm(Num(35 * MM), 10.0),
+        view=(ViewTerm('actor', Num(0.0), Num(0.0), None, 500.0, 0.0),),
+        avoid_occlusion=('actor', 'friend', 'car'),
+        avoid_collision=('actor', 'friend', 'car', 'cactus-1', 'cactus-2'),
+    )
+    motions = {
+        'actor': ConstantVelocity((0.0, 0.0, 0.9), (0.0, 0.5, 0.0)),
+        'friend': ConstantVelocity((-1.6, -0.5, 0.9), (0.0, 0.5, 0.0)),
+        'car': Static((-5.0, 18.0, 0.75)),
+    }
+    drone = replace(base.drone, start_position_world=(2.0, 9.0, 1.8), start_yaw_rad=math.atan2(-9.0, -2.0))
+    return replace(
+        base,
+        name='three-targets',
+        drone=drone,
+        controller=ControllerSettings(dt_s=0.3, horizon_steps=horizon, solver=solver),  # type: ignore[arg-type]
+        targets=(actor, friend, car),
+        obstacles=obstacles,
+        scene=SceneSpec(motions=motions, ground='desert'),
+        segments=(seg,),
+    )
+
+
+def _stats(results: list[MpcResult]) -> dict[str, float | int]:
+    ms = np.array([r.solve_time_s for r in results]) * 1e3
+    it = np.array([r.iterations for r in results])
+    failures = sum(1 for r in results if r.fallback or r.status is not SolveStatus.SUCCESS)
+    return {
+        'ticks': len(results),
+        'p50_ms': round(float(np.percentile(ms, 50)), 3),
+        'p90_ms': round(float(np.percentile(ms, 90)), 3),
+        'p99_ms': round(float(np.percentile(ms, 99)), 3),
+        'max_ms': round(float(ms.max()), 3),
+        'iterations_mean': round(float(it.mean()), 2),
+        'iterations_max': int(it.max()),
+        'failures': failures,
+    }
+
+
+def objective_gap(a: MpcResult, b: MpcResult, floor: float = 0.05) -> float:
+    """|J_a − J_b| / max(J_a, floor): relative disagreement of two optima (paper cost units)."""
+    return abs(a.objective - b.objective) / max(abs(a.objective), floor)
+
+
+def run(ticks: int) -> dict[str, object]:
+    """Both paths on both scenarios at N = 5 and 20."""
+    rows = []
+    for scenario, build in (('1-target', one_target_plan), ('3-targets', three_target_plan)):
+        for N in (5, 20):
+            plan = build(horizon=N, solver='ipopt')
+            loop = closed_loop(plan, ticks, solver='ipopt', shadow_solver='fast')
+            ip, fa = _stats(loop.results), _stats(loop.shadow)
+            gaps = [objective_gap(a, b) for a, b in zip(loop.results, loop.shadow, strict=True)]
+            rows.append({
+                'scenario': scenario,
+                'N': N,
+                'ipopt': ip,
+                'fast': fa,
+                'fast_over_ipopt': {k: round(fa[k] / ip[k], 3) for k in ('p50_ms', 'p90_ms', 'p99_ms', 'max_ms')},
+                'objective_gap_max': round(max(gaps), 5),
+                'objective_gap_p99': round(float(np.percentile(gaps, 99)), 5),
+            })
+    return {'threads': os.environ.get('OMP_NUM_THREADS', 'unset'), 'dt_s': 0.3, 'rows': rows}
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print the benchmark JSON."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('--ticks', type=int, default=240, help='closed-loop ticks per case (default 240)')
+    args = parser.parse_args(argv)
+    json.dump(run(args.ticks), sys.stdout, indent=1)
+    sys.stdout.write('\n')
+    return 0
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

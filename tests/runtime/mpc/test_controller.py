@@ -1,0 +1,102 @@
+"""Controller contract: inputs checked, failures degrade to a finite, continuous fallback."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from benchmarks.mpc import predictions, start_vehicle
+from runtime.mpc import Controller, MpcError, SolveStatus
+from runtime.state import TargetPrediction
+from tests.plans import cowboy_shot_plan
+
+
+def test_missing_target_prediction_is_an_error():
+    plan = cowboy_shot_plan()
+    with pytest.raises(MpcError, match="'actor'"):
+        Controller(plan).step(0.0, start_vehicle(plan), {})
+
+
+def test_prediction_with_the_wrong_horizon_is_an_error():
+    plan = cowboy_shot_plan()
+    pred = predictions(plan, 0.0)['actor']
+    short = TargetPrediction('actor', pred.p_world[:3], pred.v_world[:3], pred.R_wt[:3])
+    with pytest.raises(MpcError, match=r'\(6, 3\)'):
+        Controller(plan).step(0.0, start_vehicle(plan), {'actor': short})
+
+
+def test_non_finite_vehicle_state_is_an_error():
+    plan = cowboy_shot_plan()
+    veh = replace(start_vehicle(plan), p_world=np.array([np.nan, 0.0, 2.0]))
+    with pytest.raises(MpcError, match='not finite'):
+        Controller(plan).step(0.0, veh, predictions(plan, 0.0))
+
+
+def _inside_safety_distance():
+    # 1 m from the actor with d_min = 2 m: no plan can satisfy the collision constraint at step 1.
+    plan = cowboy_shot_plan()
+    veh = replace(start_vehicle(plan), p_world=np.array([0.0, -1.0, 0.9]), v_world=np.array([0.0, 0.5, 0.0]))
+    return plan, veh
+
+
+def test_infeasible_solve_reports_its_status_and_falls_back():
+    plan, veh = _inside_safety_distance()
+    res = Controller(plan).step(0.0, veh, predictions(plan, 0.0))
+    assert res.fallback
+    assert res.status is not SolveStatus.SUCCESS
+    assert res.summary().status == 'fallback'
+
+
+def test_fallback_without_a_previous_plan_brakes_from_the_current_state():
+    plan, veh = _inside_safety_distance()
+    res = Controller(plan).step(0.0, veh, predictions(plan, 0.0))
+    np.testing.assert_allclose(res.p_world[0], veh.p_world)
+    np.testing.assert_allclose(res.v_world[0], veh.v_world)
+    # 0.5 m/s braked at up to 1 m/s²: at rest after one step of 0.3 s, and then holding.
+    np.testing.assert_allclose(res.v_world[-1], 0.0, atol=1e-12)
+    assert np.abs(res.acceleration_world).max() <= plan.drone.acceleration_max_m_s2
+    np.testing.assert_allclose(res.omega_body, 0.0)
+
+
+def test_fallback_plan_is_finite():
+    plan, veh = _inside_safety_distance()
+    res = Controller(plan).step(0.0, veh, predictions(plan, 0.0))
+    for a in (res.p_world, res.v_world, res.R_wc, res.focal_length_m, res.acceleration_world):
+        assert np.all(np.isfinite(a))
+    assert all(np.all(np.isfinite(v)) for v in res.cost_terms.values())
+
+
+def test_fallback_after_a_good_tick_replays_the_previous_plan_from_the_current_state():
+    plan = cowboy_shot_plan()
+    ctrl = Controller(plan)
+    veh = start_vehicle(plan)
+    good = ctrl.step(0.0, veh, predictions(plan, 0.0))
+    assert not good.fallback
+    moved = good.state_at(1)
+    # The next tick is infeasible (the actor suddenly 1 m away): the previous plan is replayed.
+    pred = predictions(plan, 0.3)
+    pred['actor'] = replace(pred['actor'], p_world=pred['actor'].p_world * 0 + moved.p_world + [0.0, 1.0, 0.0])
+    res = ctrl.step(0.3, moved, pred)
+    assert res.fallback
+    np.testing.assert_allclose(res.p_world[0], moved.p_world)
+    np.testing.assert_allclose(res.acceleration_world[:-1], good.acceleration_world[1:], atol=1e-12)
+
+
+def test_summary_reports_first_step_costs_and_the_planned_path():
+    plan = cowboy_shot_plan()
+    res = Controller(plan).step(0.0, start_vehicle(plan), predictions(plan, 0.0))
+    s = res.summary()
+    assert s.status == 'success' and s.iterations == res.iterations
+    assert s.cost_terms['im'] == pytest.approx(res.cost_terms['im'][0])
+    assert set(s.cost_terms) == {'dof', 'im', 'p', 'f', 'total'}
+    assert s.p_world_plan.shape == (plan.controller.horizon_steps + 1, 3)
+
+
+def test_both_solver_paths_answer_the_same_first_tick():
+    plan = cowboy_shot_plan()
+    a = Controller(plan, solver='ipopt').step(0.0, start_vehicle(plan), predictions(plan, 0.0))
+    b = Controller(plan, solver='fast').step(0.0, start_vehicle(plan), predictions(plan, 0.0))
+    assert b.objective == pytest.approx(a.objective, rel=1e-3)
+    np.testing.assert_allclose(b.p_world, a.p_world, atol=1e-3)

@@ -1,0 +1,82 @@
+"""The NLP's pieces: desired viewpoint, occluders, bounds, and one graph per segment window."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from runtime.mpc import Controller, MpcError
+from runtime.mpc import dynamics as dyn
+from runtime.mpc.problem import bounds, occluders, occlusion_pairs, viewpoint_rotation_tc
+from runtime.state import yaw_rotation
+from tests.plans import cowboy_shot_plan, dolly_zoom_plan
+
+
+def test_viewpoint_in_front_looks_back_along_the_target_forward_axis():
+    R = viewpoint_rotation_tc(0.0, 0.0)
+    np.testing.assert_allclose(R[:, 0], [-1.0, 0.0, 0.0], atol=1e-15)  # optical axis
+    np.testing.assert_allclose(R[:, 2], [0.0, 0.0, 1.0], atol=1e-15)  # camera up = target up
+
+
+def test_viewpoint_on_the_left_at_30_degrees_elevation_looks_down_and_right():
+    R = viewpoint_rotation_tc(math.pi / 2, math.pi / 6)
+    # Camera on the target's left (+y), above it: it looks along −y and down by 30°.
+    np.testing.assert_allclose(R[:, 0], [0.0, -math.cos(math.pi / 6), -0.5], atol=1e-12)
+    assert R[2, 1] == pytest.approx(0.0)  # level horizon
+    np.testing.assert_allclose(R.T @ R, np.eye(3), atol=1e-12)
+    assert np.linalg.det(R) == pytest.approx(1.0)
+
+
+def test_desired_camera_for_a_south_facing_actor_seen_from_the_front_looks_north():
+    R_wc = yaw_rotation(-math.pi / 2) @ viewpoint_rotation_tc(0.0, 0.0)
+    np.testing.assert_allclose(R_wc[:, 0], [0.0, 1.0, 0.0], atol=1e-12)
+
+
+def test_gimbal_pitch_range_bounds_the_optical_axis_z_component():
+    lbx, ubx, _, _ = bounds(cowboy_shot_plan())
+    # pitch in [−45°, 60°] (positive down) ⇔ R[2, 0] = −sin(pitch) in [−sin 60°, sin 45°].
+    assert lbx[dyn.R20] == pytest.approx(-math.sin(math.radians(60)))
+    assert ubx[dyn.R20] == pytest.approx(math.sin(math.radians(45)))
+
+
+def test_obstacles_named_for_occlusion_become_boxes_of_their_cylinder():
+    base = dolly_zoom_plan()
+    seg = replace(base.segments[0], avoid_occlusion=('actor', 'cactus'))
+    occ = occluders(replace(base, segments=(seg, base.segments[1])))
+    assert [o.name for o in occ] == ['actor', 'cactus']
+    assert (occ[1].width_m, occ[1].height_m, occ[1].center_world) == (0.8, 2.5, (-2.0, -9.0, 1.25))
+
+
+def test_occlusion_pairs_come_from_every_segment():
+    base = dolly_zoom_plan()
+    seg = replace(base.segments[1], avoid_occlusion=('cactus', 'actor'))
+    assert occlusion_pairs(replace(base, segments=(base.segments[0], seg))) == ((0, 1),)
+
+
+def test_unknown_occluder_name_is_an_error():
+    base = cowboy_shot_plan()
+    seg = replace(base.segments[0], avoid_occlusion=('actor', 'ghost'))
+    with pytest.raises(MpcError, match="'ghost'"):
+        occluders(replace(base, segments=(seg,)))
+
+
+def test_controller_builds_one_problem_per_window_of_segments():
+    ctrl = Controller(dolly_zoom_plan())
+    # A horizon starting in the cowboy shot can reach the dolly zoom; one in the zoom cannot go back.
+    assert sorted(ctrl._problems) == [(0, 1), (1,)]
+
+
+def test_unknown_solver_is_an_error():
+    with pytest.raises(MpcError, match="'acados'"):
+        Controller(cowboy_shot_plan(), solver='acados')
+
+
+def test_frame_term_on_an_unknown_point_is_an_error():
+    base = cowboy_shot_plan()
+    seg = base.segments[0]
+    bad = replace(seg, frame=(replace(seg.frame[0], point='elbow'),))
+    with pytest.raises(MpcError, match="'elbow'"):
+        Controller(replace(base, segments=(bad,)))
