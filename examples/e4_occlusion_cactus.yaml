@@ -14,15 +14,15 @@
 # - the framing wanted: nose (1.62 m) on the upper third, hips (0.9 m) on the lower third at
 #   35 mm: d = fy * dz / dv = (40.4 px/mm * 35 mm) * 0.72 m / 180 px = 5.66 m, i.e. the camera at
 #   about (0, -5.66, 1.26) m looking north, level.
-# - the cactus at (0.3, -2.8) m (radius 0.4 m, 2.5 m tall) stands on that line of sight: from the
-#   front the actor is hidden, so the drone must move sideways (occlusion constraint), giving up
-#   part of the frontal viewpoint, as in the paper. That camera position is 2.88 m from the
-#   cactus's axis, above d_min + radius = 2.4 m (the MPC keeps d_min from the cylinder's surface,
-#   horizontally), and no position between the cactus and the actor keeps clear of both.
-# - the drone starts at (3, -1, 1.8) m, 3.2 m from the actor and 3.2 m from the cactus, looking at
-#   the actor (yaw 162 deg, pitch 10 deg down: nose at v = 103 px, hips at v = 416 px at 35 mm);
-#   the straight path to the frontal position passes 1.30 m from the cactus's axis, inside
-#   d_min + radius, so without the collision constraint the drone would hit it.
+# - the cactus at (0.3, -3.5) m (radius 0.4 m, 2.5 m tall) stands on that line of sight, so from
+#   the front the actor is hidden, and that frontal position is only 2.18 m from the cactus's
+#   axis: the MPC keeps d_min from the cylinder's surface (horizontally), i.e. 2.4 m from the
+#   axis, so the collision constraint is what stops the drone short of the frontal viewpoint,
+#   and the occlusion constraint what moves it sideways until the actor is clear, giving up part
+#   of the frontal viewpoint, as in the paper.
+# - the drone starts at (3, -1, 1.8) m, 3.2 m from the actor and 3.7 m from the cactus's axis,
+#   looking at the actor (yaw 162 deg, pitch 10 deg down: nose at v = 103 px, hips at v = 416 px
+#   at 35 mm); the straight line to the frontal position passes 0.92 m from the cactus's axis.
 # - the geofence (60 x 80 x 19.5 m around the actor) is a choice, not a number of the paper.
 shot: occlusion-and-collision
 
@@ -52,7 +52,7 @@ targets:
     heading: -90deg          # faces south
 
 obstacles:
-  cactus: {class: cactus, position: [0.3m, -2.8m, 0m], height: 2.5m, radius: 0.4m}
+  cactus: {class: cactus, position: [0.3m, -3.5m, 0m], height: 2.5m, radius: 0.4m}
 
 scene:
   ground: desert
