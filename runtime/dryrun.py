@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import shutil
+import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
@@ -53,17 +54,22 @@ class DryRunResult:
         return self.wall_s / self.shot_s if self.shot_s > 0 else float('inf')
 
 
+_STAGE_ERRORS = (('runtime.mpc.errors', 'MpcError'), ('runtime.sim.errors', 'SimError'),
+                 ('runtime.lowlevel', 'LowLevelError'), ('runtime.perception.errors', 'PerceptionError'),
+                 ('runtime.bag.errors', 'BagError'))
+
+
 def _project_errors() -> tuple[type[BaseException], ...]:
-    """Error classes of the runtime stages that a dry-run turns into one-line messages."""
+    """Error classes of the runtime stages that a dry-run turns into one-line messages.
+
+    Only modules already imported can have raised, so none is imported here (perception pulls
+    in onnxruntime, seconds of start-up a truth dry-run does not need).
+    """
     errors: list[type[BaseException]] = [LoopError, ReportError]
-    for module, name in (('runtime.mpc', 'MpcError'), ('runtime.sim.errors', 'SimError'),
-                         ('runtime.lowlevel', 'LowLevelError'), ('runtime.perception', 'PerceptionError'),
-                         ('runtime.bag.errors', 'BagError')):
-        try:
-            mod = __import__(module, fromlist=[name])
-            errors.append(getattr(mod, name))
-        except (ImportError, AttributeError):
-            continue
+    for module, name in _STAGE_ERRORS:
+        cls = getattr(sys.modules.get(module), name, None)
+        if isinstance(cls, type) and issubclass(cls, BaseException):
+            errors.append(cls)
     return tuple(errors)
 
 
@@ -111,12 +117,14 @@ def _bag_callback(plan: Plan, path: Path, images: bool) -> tuple[Callable[[Tick]
 def dry_run(plan: Plan, out_dir: Path | str, seed: int = 0, video: bool = True, perception: Perception = 'truth',
             record_bag: bool = True, progress: bool = True, duration_s: float | None = None,
             detector: str = 'sim', video_fps: float = VIDEO_FPS, solver: str | None = None,
-            bag_images: bool = False) -> DryRunResult:
+            bag_images: bool = False, render_scale: float = 1.0) -> DryRunResult:
     """Fly ``plan`` in the simulator and write report.html, summary.json, preview.mp4, key frames.
 
     ``duration_s`` flies only the first seconds of the shot (tests, quick looks); ``solver``
     overrides the plan's solver choice; ``record_bag`` also writes the flight as a ROS 2 bag in
     DIR/flight (states, plans and detections; camera images too with ``bag_images``).
+    ``render_scale`` < 1 draws the simulator's images at that fraction of their resolution and
+    scales them up (a faster, softer preview).
     Raises DryRunError with a one-line message when a stage fails.
     """
     if perception not in PERCEPTIONS:
@@ -131,7 +139,6 @@ def dry_run(plan: Plan, out_dir: Path | str, seed: int = 0, video: bool = True, 
     except OSError as exc:
         msg = f'cannot create output folder {str(out)!r}: {exc.strerror}'
         raise DryRunError(msg) from None
-    errors = _project_errors()
     shot_s = min(plan.duration_s, duration_s) if duration_s is not None else plan.duration_s
     closers: list[Callable[[], Any]] = []
     preview: PreviewRecorder | None = None
@@ -141,7 +148,7 @@ def dry_run(plan: Plan, out_dir: Path | str, seed: int = 0, video: bool = True, 
         from runtime.mpc import Controller
         from runtime.sim import Simulator
 
-        sim = Simulator(plan, seed=seed)
+        sim = Simulator(plan, seed=seed, render_scale=render_scale)
         controller = Controller(plan, solver=solver) if solver else Controller(plan)
         lowlevel = LowLevel(plan)
         estimator = _estimator(plan, perception, detector)
@@ -178,7 +185,9 @@ def dry_run(plan: Plan, out_dir: Path | str, seed: int = 0, video: bool = True, 
                               run_info=run_info)
         summary = json.loads(report.summary.read_text(encoding='utf-8'))
         return DryRunResult(out, report, summary, len(ticks), shot_s, wall_s, bag_path, ticks)
-    except errors as exc:
+    except Exception as exc:
+        if not isinstance(exc, _project_errors()):
+            raise
         text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         msg = f'dry-run of {plan.name!r} failed: {text}'
         raise DryRunError(msg) from exc
@@ -188,8 +197,9 @@ def dry_run(plan: Plan, out_dir: Path | str, seed: int = 0, video: bool = True, 
         for close in closers:
             try:
                 close()
-            except errors:
-                pass
+            except Exception as exc:  # noqa: BLE001 - already failing; keep the first error
+                if not isinstance(exc, _project_errors()):
+                    raise
         if preview is not None:
             try:
                 preview.close()

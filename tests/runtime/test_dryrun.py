@@ -122,3 +122,8 @@ def test_e1_plane_stays_in_frame_through_all_four_sequences(tmp_path):
     assert len(seqs) == 4
     plane = [t.name for t in plan.targets if t.cls == 'plane'][0]
     assert [s['targets'][plane]['in_frame_fraction'] for s in seqs] == [1.0, 1.0, 1.0, 1.0]
+
+
+def test_a_failing_stage_is_reported_as_one_line(tmp_path):
+    with pytest.raises(DryRunError, match=r"^dry-run of 'cowboy-shot' failed: unknown solver 'magic'"):
+        dry_run(cowboy_shot_plan(), tmp_path, solver='magic', progress=False, duration_s=0.3)
