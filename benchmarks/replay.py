@@ -6,13 +6,14 @@ replays of that bag: the metrics alone (states only, what ``summary.json`` needs
 ``shot replay`` (frames decoded, plots, report.html; no video) and ``--perception`` (detection
 and tracking re-run on every recorded perception frame).
 
-Run: ``OMP_NUM_THREADS=1 python -m benchmarks.replay [BAG] [--seconds 36] [--repeat 3]``.
+Run: ``OMP_NUM_THREADS=1 python -m benchmarks.replay [BAG] [--seconds 36] [--repeat 3] [--keep DIR]``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import tempfile
@@ -37,16 +38,18 @@ def record(out: Path, seconds: float) -> Path:
 
 def timed(bag: Path, repeat: int, **kwargs: Any) -> dict[str, Any]:
     """Best-of-``repeat`` wall time of one replay configuration and its ×real-time factor."""
-    best = None
+    best, best_cpu = math.inf, math.inf
     with_report = kwargs.pop('_report', False)
     for _ in range(repeat):
         with tempfile.TemporaryDirectory() as tmp:
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             res = replay(bag, out_dir=Path(tmp) / 'r' if with_report else None, **kwargs)
-            wall = time.perf_counter() - t0
-        best = wall if best is None else min(best, wall)
-    return {'ticks': len(res.ticks), 'shot_s': round(res.shot_s, 3), 'wall_s': round(best or 0.0, 3),
-            'x_realtime': round(res.shot_s / best, 1) if best else None, 'problems': res.problems}
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        best, best_cpu = min(best, wall), min(best_cpu, cpu)
+    # CPU time too: on a loaded machine it says what the replay costs, wall time what it took.
+    return {'ticks': len(res.ticks), 'shot_s': round(res.shot_s, 3), 'wall_s': round(best, 3),
+            'cpu_s': round(best_cpu, 3), 'x_realtime_wall': round(res.shot_s / best, 1),
+            'x_realtime_cpu': round(res.shot_s / best_cpu, 1), 'problems': res.problems}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -55,9 +58,10 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument('bag', nargs='?', help='bag to replay (default: record a dry-run first)')
     p.add_argument('--seconds', type=float, default=36.0, help='length of the recorded dry-run (s)')
     p.add_argument('--repeat', type=int, default=3)
+    p.add_argument('--keep', default=None, help='record the dry-run into this folder and keep it')
     args = p.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
-        bag = Path(args.bag) if args.bag else record(Path(tmp) / 'dry', args.seconds)
+        bag = Path(args.bag) if args.bag else record(Path(args.keep or Path(tmp) / 'dry'), args.seconds)
         size_mb = sum(f.stat().st_size for f in bag.rglob('*') if f.is_file()) / 1e6 if bag.is_dir() else (
             bag.stat().st_size / 1e6)
         results = {

@@ -25,7 +25,7 @@ from tests.plans import dolly_zoom_plan
 from tests.runtime.bag.flights import T0_NS, ticks
 from runtime.bag import Recorder
 plan = dolly_zoom_plan()
-rec = Recorder(sys.argv[1], plan, start_time_ns=T0_NS)
+rec = Recorder(sys.argv[1], plan, start_time_ns=T0_NS, storage=sys.argv[2] if len(sys.argv) > 2 else 'mcap')
 rec.open()
 for i, tick in enumerate(ticks(plan, 6.0)):
     rec.write_tick(tick)
@@ -50,9 +50,9 @@ with Recorder(sys.argv[1], plan, start_time_ns=T0_NS) as rec:
 '''
 
 
-def _run_and_signal(code: str, bag: Path, ready: str, sig: int) -> None:
+def _run_and_signal(code: str, bag: Path, ready: str, sig: int, *args: str) -> None:
     env = {**os.environ, 'PYTHONPATH': str(ROOT)}
-    proc = subprocess.Popen([sys.executable, '-c', code, str(bag)], stdout=subprocess.PIPE,
+    proc = subprocess.Popen([sys.executable, '-c', code, str(bag), *args], stdout=subprocess.PIPE,
                             stderr=subprocess.DEVNULL, text=True, cwd=ROOT, env=env)
     try:
         assert proc.stdout is not None and proc.stdout.readline().strip() == ready
@@ -81,6 +81,13 @@ def killed(tmp_path_factory: pytest.TempPathFactory) -> Path:
     bag = tmp_path_factory.mktemp('killed') / 'flight'
     _run_and_signal(_KILLED, bag, '12 ticks written', signal.SIGKILL)
     return bag
+
+
+def test_killed_sqlite3_recording_replays_what_was_committed(tmp_path: Path) -> None:
+    bag = tmp_path / 'db'
+    _run_and_signal(_KILLED, bag, '12 ticks written', signal.SIGKILL, 'sqlite3')
+    res = replay(bag, report=False)
+    assert len(res.ticks) == 12 and 'bag was not closed' in res.problems[0]
 
 
 def test_ctrl_c_closes_the_bag_so_it_reads_without_recovery(tmp_path: Path) -> None:

@@ -138,6 +138,16 @@ def test_compressed_images_are_jpeg(tmp_path: Path, plan: Plan, flight_ticks: li
     assert _messages(bag, '/cine/image')[0][1].format == 'jpeg'  # type: ignore[attr-defined]
 
 
+def test_compressed_images_read_back_within_jpeg_error(tmp_path: Path, plan: Plan, flight_ticks: list[Tick]) -> None:
+    from runtime.bag import read_flight
+
+    bag = record(tmp_path / 'jpeg', plan, flight_ticks[:3], image_format='compressed')
+    back = read_flight(bag).ticks[2].cine_frame
+    orig = flight_ticks[2].cine_frame
+    assert back is not None and orig is not None and back.rgb.shape == orig.rgb.shape
+    assert float(np.mean(np.abs(back.rgb.astype(float) - orig.rgb.astype(float)))) < 3.0  # of 255
+
+
 def test_sqlite3_storage_is_selectable(tmp_path: Path, plan: Plan, flight_ticks: list[Tick]) -> None:
     bag = record(tmp_path / 'db', plan, flight_ticks[:3], storage='sqlite3')
     assert (bag / 'db.db3').exists()
