@@ -16,8 +16,16 @@ def check_compiled(compiled: Compiled) -> list[Diagnostic]:
     diags = list(compiled.diagnostics)
     if compiled.plan is not None:
         for r in all_rules():
-            if r.check is not None:
+            if r.check is None:
+                continue
+            try:
                 diags.extend(r.check(compiled))
+            except (ArithmeticError, ValueError, TypeError, KeyError, IndexError, AttributeError) as exc:
+                # A rule must never crash the tool on a script; report the bug in the checker instead.
+                diags.append(Diagnostic(NOWHERE, 'error', 'E999',
+                                        f'check {r.code} ({r.name}) failed: {type(exc).__name__}: {exc}',
+                                        'this is a bug in shotlang; please report it with the script',
+                                        compiled.script.path))
     return sort_diagnostics(diags)
 
 

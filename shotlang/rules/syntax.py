@@ -23,6 +23,23 @@ def unreadable_file(_compiled: object) -> Iterable[Diagnostic]:
     return ()
 
 
+@rule('E999', 'internal-error', stage='internal')
+def internal_error(_compiled: object) -> Iterable[Diagnostic]:
+    """A check of shotlang itself failed on this script: a bug in shotlang, not in the script.
+
+    The other diagnostics are still reported.  Please report the script that causes it.
+
+    Failing::
+
+        (no script should cause this)
+
+    Fixed::
+
+        (upgrade shotlang, or report the script)
+    """
+    return ()
+
+
 @rule('E001', 'yaml-syntax', stage='load')
 def yaml_syntax(_compiled: object) -> Iterable[Diagnostic]:
     """The script is not valid YAML.

@@ -21,7 +21,7 @@ def test_there_is_a_broken_script_for_every_checked_code() -> None:
     from shotlang.rules import all_rules
 
     covered = {_expected(p)[0] for p in BROKEN}
-    wanted = {r.code for r in all_rules() if r.stage != 'file' and r.severity != 'note'}
+    wanted = {r.code for r in all_rules() if r.stage not in ('file', 'internal') and r.severity != 'note'}
     assert wanted <= covered, f'codes without a broken script: {sorted(wanted - covered)}'
 
 

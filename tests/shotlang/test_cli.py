@@ -72,7 +72,7 @@ def test_explain_prints_failing_and_fixed_snippets(capsys) -> None:
 
 
 def test_explain_of_an_unknown_code_exits_1(capsys) -> None:
-    assert main(['explain', 'E999']) == 1
+    assert main(['explain', 'E998']) == 1
     assert 'unknown diagnostic code' in capsys.readouterr().err
 
 

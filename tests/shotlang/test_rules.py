@@ -5,7 +5,7 @@ import pytest
 import shotlang
 from shotlang.rules import BASE_SCRIPT, all_rules, get_rule, splice
 
-RULES = [r for r in all_rules() if r.stage != 'file']
+RULES = [r for r in all_rules() if r.stage not in ('file', 'internal')]
 
 
 def test_base_script_is_clean() -> None:
@@ -42,7 +42,7 @@ def test_unreadable_file_code_is_reported_for_a_missing_file(tmp_path) -> None:
 
 def test_codes_are_looked_up_case_insensitively() -> None:
     assert get_rule('e303').code == 'E303'
-    assert get_rule('E999') is None
+    assert get_rule('E998') is None
 
 
 def test_splice_replaces_a_top_level_section() -> None:
@@ -50,3 +50,27 @@ def test_splice_replaces_a_top_level_section() -> None:
     assert 'controller: {dt: 0.1s, horizon: 8}' in text
     assert 'horizon: 5' not in text
     assert text.count('controller:') == 1
+
+
+def test_a_crashing_rule_becomes_a_diagnostic(monkeypatch) -> None:
+    from shotlang.rules import registry
+
+    def broken(_compiled):
+        raise ZeroDivisionError('boom')
+
+    rule = registry._RULES['E401']
+    monkeypatch.setitem(registry._RULES, 'E401', registry.Rule(rule.code, rule.name, rule.severity, rule.doc, broken))
+    diags = shotlang.check(shotlang.loads(BASE_SCRIPT))
+    assert [(d.code, d.message) for d in diags] == [('E999', 'check E401 (point-outside-frame) failed: '
+                                                              'ZeroDivisionError: boom')]
+
+
+def test_the_language_never_imports_the_runtime() -> None:
+    import subprocess
+    import sys
+
+    code = ('import sys, shotlang, shotlang.cli, shotlang.rules; '
+            'shotlang.check(shotlang.load("examples/e3_dolly_zoom.yaml")); '
+            'print(any(m == "runtime" or m.startswith("runtime.") for m in sys.modules))')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == 'False'
