@@ -172,8 +172,10 @@ def replay(bag_path: str | Path, plan: Plan | str | Path | None = None, out_dir:
     given = plan if isinstance(plan, Plan) or plan is None else compile_script_file(plan)
     try:
         # A foreign bag has no tick clock of its own: ticks follow the plan's ΔT.
+        cam = given.camera if given is not None else None
+        lens = (cam.focal_length_m.initial, cam.focus_distance_m.initial, cam.aperture_fnum.initial) if cam else None
         flight = read_flight(bag_path, tmap, dt_s=given.controller.dt_s if given is not None else None,
-                             frames=want_frames)
+                             frames=want_frames, initial_lens=lens)
     except BagError as err:
         raise ReplayError(str(err)) from None
     the_plan = _plan_of(given, flight)

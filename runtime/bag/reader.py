@@ -366,9 +366,9 @@ def _ticks(series: dict[str, _Series], tmap: TopicMap, dt_s: float | None,
         problems.append(f'{path}: topic {roles["odom"]} missing: vehicle states unknown, ticks dropped')
         return [], t0_ns
     if not len(series['lens']):
-        f, F, A = initial_lens or (math.nan, math.nan, math.nan)
-        problems.append(f'{path}: topic {roles["lens"]} missing: lens taken as fixed at f={f * 1e3:g} mm, '
-                        f'F={F:g} m, A=f/{A:g}')
+        where = (f'f={initial_lens[0] * 1e3:g} mm, F={initial_lens[1]:g} m, A=f/{initial_lens[2]:g}'
+                 if initial_lens else "the plan's start values")
+        problems.append(f'{path}: topic {roles["lens"]} missing: lens taken as fixed at {where}')
     tfs = _gimbal_rotations(series['tf'], (m.DRONE, m.GIMBAL))
     static = {}
     for msg in series['tf_static'].msgs:

@@ -128,7 +128,7 @@ def test_bag_with_its_lens_topic_removed_replays_with_the_plan_lens(recorded: Pa
     bag = _without(recorded, tmp_path / 'nolens', '/lens')
     res = replay(bag, report=False)
     assert len(res.ticks) == 50
-    assert res.problems == [f'{bag}: topic /lens missing: lens taken as fixed at f=nan mm, F=nan m, A=f/nan']
+    assert res.problems == [f"{bag}: topic /lens missing: lens taken as fixed at the plan's start values"]
     assert res.ticks[0].vehicle.focal_length_m == pytest.approx(0.035)  # the plan's initial focal length
 
 

@@ -141,7 +141,7 @@ def test_foreign_bag_replays_against_a_script_with_the_plan_lens(mavros_bag: Pat
     res = replay(mavros_bag, plan, topic_map=['preset=mavros-realsense'], report=False)
     assert len(res.ticks) == 20 and res.summary is not None
     assert res.ticks[0].segment == 'cowboy-shot' and res.ticks[0].vehicle.focal_length_m == pytest.approx(0.035)
-    assert any('topic /lens missing' in p for p in res.problems)
+    assert f'{mavros_bag}: topic /lens missing: lens taken as fixed at f=35 mm, F=8 m, A=f/4' in res.problems
 
 
 def test_foreign_bag_without_topic_map_has_nothing_to_replay(mavros_bag: Path, plan: Plan) -> None:
