@@ -9,7 +9,7 @@ Arrays hold NaN where a quantity does not apply (a sequence that does not frame 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -111,6 +111,11 @@ def desired_direction_target(azimuth_rad: float, elevation_rad: float) -> Array:
     return np.array([ce * math.cos(azimuth_rad), ce * math.sin(azimuth_rad), math.sin(elevation_rad)])
 
 
+def _lookup(distances: dict[str, float]) -> Callable[[str], float]:
+    """distance(name) for expressions: NaN for a target whose pose is unknown at this tick."""
+    return lambda name: distances.get(name, math.nan)
+
+
 def build_series(plan: Plan, ticks: Sequence[Tick]) -> Series:
     """Series of every quantity the report shows, from the ticks of one flight."""
     n = len(ticks)
@@ -159,7 +164,7 @@ def build_series(plan: Plan, ticks: Sequence[Tick]) -> Series:
             if name in ser.target_distance_m:
                 ser.target_distance_m[name][i] = dist[name]
                 ser.target_p_world[name][i] = s.p_world
-        env = Env(variables=seg.variables(tk.t_s), distance=lambda name, d=dist: d.get(name, math.nan))
+        env = Env(variables=seg.variables(tk.t_s), distance=_lookup(dist))
         _fill_optics(ser, i, seg, env, veh.focal_length_m, veh.focus_distance_m, veh.aperture_fnum, coc)
         K = optics.calibration_matrix(cam, veh.focal_length_m)
         for spec in plan.targets:

@@ -15,6 +15,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
+from typing import Protocol
 
 import cv2
 import numpy as np
@@ -34,6 +35,21 @@ Image = NDArray[np.uint8]
 GOAL_RGB = (255, 220, 0)
 ACTUAL_RGB = (0, 255, 120)
 GRID_RGB = (255, 255, 255)
+
+
+class FrameView(Protocol):
+    """Anything that carries a frame and the truth at its time (ViewAt, runtime.loop.FrameEvent)."""
+
+    @property
+    def t_s(self) -> float: ...
+    @property
+    def segment(self) -> str: ...
+    @property
+    def frame(self) -> CameraFrame: ...
+    @property
+    def vehicle(self) -> VehicleState: ...
+    @property
+    def targets(self) -> tuple[TargetState, ...]: ...
 
 
 @dataclass(frozen=True)
@@ -77,14 +93,14 @@ def _caption(img: Image, text: str) -> None:
     cv2.putText(img, text, (8, h - bar // 3), cv2.FONT_HERSHEY_SIMPLEX, scale, (255, 255, 255), 1, cv2.LINE_AA)
 
 
-def annotate(plan: Plan, view: ViewAt) -> Image:
+def annotate(plan: Plan, view: FrameView) -> Image:
     """The cine frame with thirds, goal points, projected points, target boxes and a caption (RGB)."""
     img = np.ascontiguousarray(view.frame.rgb.copy())
     h, w = img.shape[:2]
     seg: Segment = plan.segment_at(view.t_s)
-    for s in plan.segments:
-        if s.name == view.segment:
-            seg = s
+    for candidate in plan.segments:
+        if candidate.name == view.segment:
+            seg = candidate
     sx, sy = w / plan.camera.image_width_px, h / plan.camera.image_height_px
     fr = view.frame
     targets = {s.name: s for s in view.targets}
@@ -146,7 +162,7 @@ class VideoWriter:
     def write(self, rgb: Image) -> None:
         """Append one RGB frame (resized to the video size when it differs)."""
         if (rgb.shape[1], rgb.shape[0]) != self.size:
-            rgb = cv2.resize(rgb, self.size, interpolation=cv2.INTER_AREA)
+            rgb = np.asarray(cv2.resize(rgb, self.size, interpolation=cv2.INTER_AREA), dtype=np.uint8)
         assert self._proc.stdin is not None
         try:
             self._proc.stdin.write(np.ascontiguousarray(rgb, dtype=np.uint8).tobytes())
@@ -215,7 +231,7 @@ class PreviewRecorder:
         self._writer: VideoWriter | None = None
         self._closed = False
 
-    def __call__(self, event: ViewAt) -> None:
+    def __call__(self, event: FrameView) -> None:
         """Annotate and record one frame (anything with the fields of :class:`ViewAt`)."""
         img = annotate(self.plan, event)
         if self._video:
