@@ -306,7 +306,7 @@ class LowLevel:
             raise LowLevelError(msg)
         return _AxisTrajectory(t_s, traj, float(current[0]), True)
 
-    def _input(self, lim: AxisLimits, current: Sequence[float]) -> ruckig.InputParameter:
+    def _input(self, lim: AxisLimits, current: Sequence[float] | Array) -> ruckig.InputParameter:
         inp = ruckig.InputParameter(1)
         # Numerical noise of a previous profile can sit a hair outside the limits.
         inp.current_position = [float(current[0])]

@@ -340,7 +340,7 @@ class Renderer:
             if k in present:
                 cb, mb = self._blur_layer(small, layer_small == k, COC_LAYER_PX[k - 1] * self.scale / work)
                 behind = behind * (1.0 - mb[..., None]) + cb
-        front_c = np.zeros_like(small) if min(present) < 0 else None
+        front_c = np.zeros_like(small)
         front_a = np.zeros((Hh, Wh), np.float32)
         for k in range(1, len(COC_LAYER_PX) + 1):  # layers just in front of the focus first, the nearest last
             if -k in present:
@@ -349,7 +349,7 @@ class Renderer:
                 front_a = front_a * (1.0 - mb) + mb
         out = cv2.resize(cv2.convertScaleAbs(behind), (W, H), interpolation=cv2.INTER_LINEAR)
         cv2.copyTo(rgb, (layer == 0).view(np.uint8), out)
-        if front_c is not None and front_a.max() > 1e-3:
+        if min(present) < 0 and front_a.max() > 1e-3:
             # Composite the blurred foreground only where it reaches (usually a small region).
             vs, us = np.nonzero(front_a > 1e-3)
             v0, v1 = max(0, vs.min() - 1), min(Hh, vs.max() + 2)
