@@ -169,14 +169,14 @@ class _Compiler:
     # -- values ----------------------------------------------------------------------------
     def quantity(self, node: Node | None, dim: Dim | tuple[Dim, ...], key: Key, what: str, *,
                  names: Mapping[str, Quantity] | None = None, constant: bool = True,
-                 default: float | None = None) -> ex.Expr | None:
+                 default: float | None = None, sample: str = '') -> ex.Expr | None:
         """Parse ``node`` as a value of dimension ``dim``; report and return None on a problem."""
         if node is None:
             return ex.Num(default) if default is not None else None
         dims = dim if isinstance(dim[0], tuple) else (dim,)
         self.smap.spans[key] = node.span
         self.smap.texts[key] = str(node.value)
-        sample = _sample(dims[0])
+        sample = sample or _sample(dims[0])
         val = node.value
         if isinstance(val, bool) or not isinstance(val, str | int | float):
             self.report(node.span, 'E004', f'{what} should be a value with a unit, like `{sample}`', '')
@@ -540,7 +540,7 @@ class _Compiler:
             _, node = entries['focal_length']
             self.smap.spans[(*k, 'focal_length')] = node.key_span or node.span
             v = self.quantity(node.get('value'), LENGTH, (*k, 'focal_length', 'value'),
-                              f'sequence `{name}` focal length', constant=False)
+                              f'sequence `{name}` focal length', constant=False, sample='35mm')
             if v is not None:
                 focal = FocalLengthTerm(v, self.weight(node.get('weight'), DEFAULT_FOCAL_WEIGHT))
         views: list[ViewTerm] = []

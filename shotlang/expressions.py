@@ -296,6 +296,9 @@ def parse_expression(text: str, names: Mapping[str, Quantity] | None = None) -> 
         raise ExprError(f'expression {text!r} ends too early', len(text) - 1, len(text), 'E103',
                         'check the closing parenthesis') from None
     except UnexpectedToken as err:
+        if err.token.type == '$END':
+            raise ExprError(f'expression {text!r} ends too early', len(text) - 1, len(text), 'E103',
+                            'check for a missing closing parenthesis or operand') from None
         pos = err.token.start_pos if err.token.start_pos is not None else len(text) - 1
         shown = str(err.token) or 'the end'
         raise ExprError(f'unexpected {shown!r} in expression {text!r}', pos, pos + max(1, len(str(err.token))),
