@@ -168,7 +168,10 @@ def replay(bag_path: str | Path, plan: Plan | str | Path | None = None, out_dir:
     """
     wall0 = time.perf_counter()
     tmap = topic_map if isinstance(topic_map, TopicMap) or topic_map is None else TopicMap.parse(topic_map)
-    want_frames = perception or (out_dir is not None and report)
+    # The report draws key frames from the cine images; perception needs its own camera's.
+    want_frames = {'cine'} if out_dir is not None and report else set()
+    if perception:
+        want_frames.add('perception')
     given = plan if isinstance(plan, Plan) or plan is None else compile_script_file(plan)
     try:
         # A foreign bag has no tick clock of its own: ticks follow the plan's ΔT.

@@ -240,33 +240,36 @@ def _open(path: Path, problems: list[str]) -> tuple[AnyReader, Path, Recovered |
 
 
 def read_flight(path: str | Path, topic_map: TopicMap | None = None, dt_s: float | None = None,
-                frames: bool = True, initial_lens: tuple[float, float, float] | None = None) -> Flight:
+                frames: bool | Iterable[str] = True,
+                initial_lens: tuple[float, float, float] | None = None) -> Flight:
     """Read the flight in the bag at ``path`` as Ticks (see module doc).
 
     ``dt_s`` spaces the ticks of a bag with no /sequence or /mpc/status (foreign bags; default
     0.1 s); ``initial_lens`` (f m, F m, A) stands in for a bag with no lens topic; ``frames``
-    False skips the images (faster when only the states are scored).
+    False skips the images (faster when only the states are scored), or names the cameras
+    whose images to read ('cine', 'perception').
     """
     path = Path(path)
+    cameras = ({'cine', 'perception'} if frames is True else set() if frames is False else set(frames))
     tmap = topic_map or TopicMap()
     problems: list[str] = []
     reader, _target, recovered, tmp = _open(path, problems)
     try:
-        return _read(reader, path, tmap, dt_s, frames, initial_lens, problems, recovered)
+        return _read(reader, path, tmap, dt_s, cameras, initial_lens, problems, recovered)
     finally:
         reader.close()
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
 
 
-def _read(reader: AnyReader, path: Path, tmap: TopicMap, dt_s: float | None, frames: bool,
+def _read(reader: AnyReader, path: Path, tmap: TopicMap, dt_s: float | None, cameras: set[str],
           initial_lens: tuple[float, float, float] | None, problems: list[str],
           recovered: Recovered | None) -> Flight:
     roles = {role: tmap.topic(role) for role in DEFAULT_TOPICS}
     by_topic = {c.topic: c for c in reader.connections}
     wanted: dict[str, list[str]] = {}
     for role, topic in roles.items():
-        if role in _IMAGE_ROLES and not frames:
+        if role in _IMAGE_ROLES and role.split('_')[0] not in cameras:
             continue
         conn = by_topic.get(topic)
         if conn is None:

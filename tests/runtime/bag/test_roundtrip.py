@@ -90,3 +90,8 @@ def test_frames_can_be_skipped(recorded: Path) -> None:
 
 def test_lost_tracks_come_back(read_back: list[Tick]) -> None:
     assert [k for k, t in enumerate(read_back) if t.lost_targets == ('actor',)] == [20, 21, 22]
+
+
+def test_frames_of_one_camera_can_be_read_alone(recorded: Path) -> None:
+    tick = read_flight(recorded, frames=['cine']).ticks[0]
+    assert tick.cine_frame is not None and tick.perception_frame is None
