@@ -80,7 +80,9 @@ def _lint(args: argparse.Namespace) -> int:
             sources[script.path] = script.text
         all_diags.extend(diags)
     all_diags = sort_diagnostics(all_diags)
+    hidden = 0
     if not args.notes and args.format != 'json':
+        hidden = sum(d.severity == 'note' for d in all_diags)
         all_diags = [d for d in all_diags if d.severity != 'note']
     _print_diags(all_diags, args.format, sources)
     errors = sum(d.severity == 'error' for d in all_diags)
@@ -88,7 +90,10 @@ def _lint(args: argparse.Namespace) -> int:
     if args.format == 'human':
         n = len(args.files)
         summary = f'{n} file{"s" if n != 1 else ""}: {errors} error(s), {warnings} warning(s)'
-        print(summary if all_diags else f'{n} file{"s" if n != 1 else ""} clean', file=sys.stderr)
+        summary = summary if all_diags else f'{n} file{"s" if n != 1 else ""} clean'
+        if hidden:
+            summary += f' ({hidden} note{"s" if hidden != 1 else ""} hidden; --notes shows them)'
+        print(summary, file=sys.stderr)
     if errors:
         return 1
     if warnings and args.strict:
@@ -153,6 +158,8 @@ subcommand('explain', 'explain a diagnostic code with a failing and a fixed snip
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser with every registered subcommand."""
+    from shotlang import flight_commands  # noqa: F401  (registers dry-run, replay and bag)
+
     parser = argparse.ArgumentParser(
         prog='shot', description='Declarative drone cinematography: check, compile and fly shot scripts.',
         epilog=EPILOG, formatter_class=argparse.RawDescriptionHelpFormatter)
