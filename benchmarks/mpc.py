@@ -18,6 +18,7 @@ import sys
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
+import casadi
 import numpy as np
 
 from runtime.mpc import Controller, MpcResult, SolveStatus
@@ -179,6 +180,7 @@ def objective_gap(a: MpcResult, b: MpcResult, floor: float = 0.05) -> float:
 
 def run(ticks: int) -> dict[str, object]:
     """Both paths on both scenarios at N = 5 and 20."""
+    load_before = os.getloadavg()[0]
     rows = []
     for scenario, build in (('1-target', one_target_plan), ('3-targets', three_target_plan)):
         for N in (5, 20):
@@ -195,7 +197,8 @@ def run(ticks: int) -> dict[str, object]:
                 'objective_gap_max': round(max(gaps), 5),
                 'objective_gap_p99': round(float(np.percentile(gaps, 99)), 5),
             })
-    return {'threads': os.environ.get('OMP_NUM_THREADS', 'unset'), 'dt_s': 0.3, 'rows': rows}
+    return {'threads': os.environ.get('OMP_NUM_THREADS', 'unset'), 'casadi': casadi.__version__,
+            'load_average_1min': [round(load_before, 2), round(os.getloadavg()[0], 2)], 'dt_s': 0.3, 'rows': rows}
 
 
 def main(argv: list[str] | None = None) -> int:

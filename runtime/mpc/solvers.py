@@ -1,7 +1,17 @@
-"""NLP solver paths: 'ipopt' (the paper's choice, the reference) and 'fast' (fatrop, structure-exploiting).
+"""NLP solver paths: 'ipopt' (the paper's choice, the reference) and 'fast' (fatrop).
 
-Both solve the same :class:`runtime.mpc.problem.Problem`; a path is created once per problem and
-called every tick with the parameters and a warm start.
+Both solve the same :class:`runtime.mpc.problem.Problem` to the same tolerance (1e-6); a path is
+created once per problem and called every tick with the parameters and a warm start (the
+previous solution shifted by one step).
+
+'fast' is fatrop, an interior-point method like Ipopt whose linear algebra is a Riccati
+recursion over the stages; CasADi detects the stage structure (the variables and constraints
+are ordered stage by stage, see ``problem.py``).  Started from the shifted solution, it needs a
+small initial barrier parameter (mu_init 1e-5; Ipopt's default 0.1 throws the warm start away
+and costs ~2× the iterations).  Alternatives that were measured: ``sqpmethod`` with ``qrqp`` or
+with fatrop's QP interface failed in the first QP on this problem; CasADi's JIT of the NLP
+functions makes fatrop ~2.5× faster per tick but takes ~60 s of C compilation per plan window at
+N = 20, too slow for a tool that compiles a plan and flies it.
 """
 
 from __future__ import annotations
@@ -70,7 +80,7 @@ class SolverPath:
                 'print_time': False,
                 'structure_detection': 'auto',
                 'equality': problem.equality,
-                'fatrop': {'print_level': 0, 'max_iter': 200, 'tol': 1e-6, 'mu_init': 1e-4},
+                'fatrop': {'print_level': 0, 'max_iter': 200, 'tol': 1e-6, 'mu_init': 1e-5},
             }
             self._fn = ca.nlpsol('mpc_fatrop', 'fatrop', problem.nlp, opts)
 
