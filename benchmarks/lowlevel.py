@@ -1,12 +1,12 @@
 """Smoothness of the low-level setpoints: Ruckig against linear interpolation (paper §V-E) on the same MPC plans.
 
-The MPC's plans are recorded from a closed-loop flight of the dolly-zoom shot in the built-in
-simulator (Ruckig low level in the loop); both low levels then replay exactly those plans, each
+The MPC's plans are recorded from a closed-loop flight of a shot script (the dolly-zoom example
+by default) in the built-in simulator (Ruckig low level in the loop); both low levels then replay exactly those plans, each
 replan starting from its own current setpoint, sampled at 50 Hz.  Jerk is the third finite
 difference of the sampled positions (the same estimator for both), so a velocity jump at a
 replan shows up as the large jerk it causes on the vehicle.
 
-    python benchmarks/lowlevel.py [--seconds 24] [--solver ipopt|fast]
+    python benchmarks/lowlevel.py [SCRIPT] [--seconds 24] [--solver ipopt|fast]
 
 Prints JSON: per quantity (drone position m/s³, gimbal angles rad/s³, focal length m/s³,
 focus distance m/s³) the peak and RMS jerk of each method, peak acceleration, and the largest
@@ -26,13 +26,14 @@ from typing import Any
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+REPO = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(REPO))
 
+import shotlang  # noqa: E402
 from runtime.loop import run  # noqa: E402
 from runtime.lowlevel import AXES, LowLevel, yaw_pitch_from_R_wc  # noqa: E402
 from runtime.mpc import Controller  # noqa: E402
 from runtime.sim import Simulator  # noqa: E402
-from tests.plans import dolly_zoom_plan  # noqa: E402
 
 RATE_HZ = 50.0
 
@@ -127,11 +128,12 @@ GROUPS = {
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument('script', nargs='?', default=str(REPO / 'examples' / 'e3_dolly_zoom.yaml'))
     parser.add_argument('--seconds', type=float, default=24.0, help='shot time to fly (s)')
     parser.add_argument('--solver', default=None, help="MPC solver: 'ipopt' or 'fast' (the plan's by default)")
     args = parser.parse_args(argv)
 
-    plan = dolly_zoom_plan()
+    plan = shotlang.compile(shotlang.load(args.script))
     sim = Simulator(plan, seed=0)
     ctrl = RecordingController(Controller(plan, solver=args.solver) if args.solver else Controller(plan))
     wall0 = time.monotonic()
@@ -144,6 +146,9 @@ def main(argv: list[str] | None = None) -> int:
     ruckig_ = replay_ruckig(plan, results, t_end)
     report: dict[str, Any] = {
         'plan': plan.name,
+        'mpc_acceleration_at_bound_fraction': float(np.mean([np.abs(r.acceleration_world[0]).max()
+                                                              >= 0.999 * plan.drone.acceleration_max_m_s2
+                                                              for r in results])),
         'shot_seconds': args.seconds,
         'mpc_plans': len(results),
         'rate_hz': RATE_HZ,

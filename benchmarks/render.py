@@ -6,7 +6,7 @@ Renders the dolly-zoom scene (desert, a person and a cactus) from its start pose
 lens sharp (35 mm f/4, everything within 1.5 px) and defocused (200 mm f/1.4 focused at 15 m,
 background and foreground layers blurred), at full and half internal scale, and the RGB-D
 perception camera.  Prints JSON with the median and 90th percentile wall time per frame (ms)
-and the machine's load average, since the numbers depend on what else runs.
+the CPU time per frame and the machine's load average, since wall time depends on what else runs.
 """
 
 from __future__ import annotations
@@ -32,15 +32,22 @@ LENSES = {
 
 
 def time_frames(render, frames: int) -> dict[str, float]:
-    """Median and p90 wall time (ms) of ``frames`` calls after one warm-up."""
+    """Median and p90 wall time (ms) of ``frames`` calls after one warm-up, and the mean CPU time (ms).
+
+    The CPU time (all threads of this process) does not grow when other processes share the
+    cores; the wall time does.
+    """
     render()
     times = []
+    cpu0 = time.process_time()
     for _ in range(frames):
         t0 = time.perf_counter()
         render()
         times.append(time.perf_counter() - t0)
+    cpu_ms = (time.process_time() - cpu0) / frames * 1e3
     ms = np.array(times) * 1e3
-    return {'median_ms': round(float(np.median(ms)), 2), 'p90_ms': round(float(np.percentile(ms, 90)), 2)}
+    return {'median_ms': round(float(np.median(ms)), 2), 'p90_ms': round(float(np.percentile(ms, 90)), 2),
+            'cpu_ms': round(cpu_ms, 2)}
 
 
 def main(argv: list[str] | None = None) -> int:

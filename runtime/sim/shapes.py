@@ -46,18 +46,19 @@ class Part:
             signs = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)], float)
             return c + signs * h
         if self.kind == 'cylinder':
-            ang = np.linspace(0.0, 2.0 * np.pi, 16, endpoint=False)
+            n = 20
+            ang = np.linspace(0.0, 2.0 * np.pi, n, endpoint=False)
             ring = np.stack([np.cos(ang), np.sin(ang)], axis=1)
             others = [k for k in range(3) if k != self.axis]
-            pts = np.zeros((32, 3))
+            pts = np.zeros((2 * n, 3))
             for end, sign in enumerate((-1.0, 1.0)):
-                block = pts[16 * end:16 * (end + 1)]
+                block = pts[n * end:n * (end + 1)]
                 block[:, others[0]] = ring[:, 0] * h[others[0]]
                 block[:, others[1]] = ring[:, 1] * h[others[1]]
                 block[:, self.axis] = sign * h[self.axis]
             return c + pts
-        lat = np.linspace(-np.pi / 2, np.pi / 2, 9)[1:-1]
-        lon = np.linspace(0.0, 2.0 * np.pi, 14, endpoint=False)
+        lat = np.linspace(-np.pi / 2, np.pi / 2, 13)[1:-1]
+        lon = np.linspace(0.0, 2.0 * np.pi, 24, endpoint=False)
         la, lo = np.meshgrid(lat, lon, indexing='ij')
         unit = np.stack([np.cos(la) * np.cos(lo), np.cos(la) * np.sin(lo), np.sin(la)], axis=-1).reshape(-1, 3)
         unit = np.vstack([unit, [[0.0, 0.0, 1.0], [0.0, 0.0, -1.0]]])
