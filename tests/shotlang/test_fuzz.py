@@ -10,7 +10,7 @@ from shotlang.compile import compile_script
 from shotlang.check import check_compiled
 
 SOURCES = [p.read_text(encoding='utf-8') for p in sorted(Path('examples').glob('*.yaml'))]
-SOURCES.append((Path(__file__).parent / 'broken' / 'E303_near_limit_too_close.yaml').read_text(encoding='utf-8'))
+SOURCES += [p.read_text(encoding='utf-8') for p in sorted((Path(__file__).parent / 'broken').glob('*.yaml'))]
 
 TOKENS = ['0', '-1', '1e309', 'nan', '0s', '-5m', '12', 'f/0', '0mm', '[]', '{}', 'null', 'true', '"', "'", '{', '[',
           ':', '- ', 'ramp(', ')', 'distance(actor)', 'distance(nobody)', 'same: previous', 'free', '1/0', '*', '&a',
