@@ -28,7 +28,8 @@ from the first detections of their class.
 """
 
 from runtime.perception.association import GATE_CHI2_3D, Assignment, assign
-from runtime.perception.depth import DepthSettings, Measurement, box_depth_m, centre_offset_m, measure, target_pixel
+from runtime.perception.body import BODIES, BodyPart, ExpectedView, body_points, expected_view
+from runtime.perception.depth import DepthSettings, Measurement, box_depth_m, measure, target_pixel
 from runtime.perception.detection import (
     YOLO_HELP,
     ClassFilter,
@@ -59,11 +60,14 @@ __all__ = [
     'GATE_CHI2_3D',
     'YOLO_HELP',
     'Assignment',
+    'BODIES',
+    'BodyPart',
     'ClassFilter',
     'ColorSettings',
     'DepthSettings',
     'Detector',
     'DetectorUnavailableError',
+    'ExpectedView',
     'HogPersonDetector',
     'Letterbox',
     'Measurement',
@@ -77,10 +81,11 @@ __all__ = [
     'TrackerUpdate',
     'YoloOnnxDetector',
     'assign',
+    'body_points',
     'box_depth_m',
     'canonical_class',
-    'centre_offset_m',
     'decode_yolo',
+    'expected_view',
     'letterbox',
     'make_detector',
     'measure',

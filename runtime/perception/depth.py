@@ -3,10 +3,9 @@
 ρ is the median over the box's rows of each row's minimum valid depth (paper eq. depth);
 the target pixel is chosen from the box and the target's size; p = ρ K⁻¹ [u v 1]ᵀ with the K
 of the camera that took the frame (paper eq. im_calc), moved to the world with the frame's
-pose (eq. im_calc1).  ρ is the depth of the *visible surface*; the plan tracks the centre of
-the target's box, so the point is pushed further along the viewing ray by the distance from
-the surface to the centre of an ellipsoid standing for the target's body (a person's torso,
-a plane's fuselage), seen along that ray with the target's current orientation.
+pose (eq. im_calc1).  ρ is the depth of the *nearest surface* and the box is the box of what
+is visible, while the plan tracks the centre of the target's box: both are corrected with the
+class's body model (:mod:`runtime.perception.body`) at the target's current orientation.
 """
 
 from __future__ import annotations
@@ -19,22 +18,11 @@ from numpy.typing import NDArray
 
 from runtime.frame import CameraFrame, Detection
 from runtime.optics import BODY_TO_OPTICAL, back_project
+from runtime.perception.body import expected_view
 from runtime.state import yaw_rotation
 from shotlang.plan import TargetSpec
 
 Array = NDArray[np.float64]
-
-#: Semi-axes of the ellipsoid that makes most of each class's nearest surface along the
-#: target's (x forward, y left, z up) axes, as (fractions of its width W, fractions of its
-#: height H): a person's torso is thin front to back; a plane's fuselage is W long (W is a
-#: plane's or car's length) and 0.6 H thick.
-BODY_SEMI_AXES: dict[str, tuple[tuple[float, float, float], tuple[float, float, float]]] = {
-    'person': ((0.14, 0.32, 0.0), (0.0, 0.0, 0.5)),
-    'plane': ((0.5, 0.0, 0.0), (0.0, 0.3, 0.3)),
-    'car': ((0.5, 0.2, 0.0), (0.0, 0.0, 0.5)),
-    'cactus': ((0.18, 0.18, 0.0), (0.0, 0.0, 0.5)),
-    'bottle': ((0.5, 0.5, 0.0), (0.0, 0.0, 0.5)),
-}
 
 #: A box edge closer than this to the image border (px) is taken as cut by the border.
 BORDER_MARGIN_PX = 2.0
@@ -54,6 +42,8 @@ class DepthSettings:
     #: Standard deviation of ρ (m) plus a part growing with ρ (m per m).
     depth_std_m: float = 0.05
     depth_std_per_m: float = 0.01
+    #: Standard deviation of the body model's surface-to-centre offset, as a fraction of it.
+    offset_std_fraction: float = 0.3
     #: Smallest number of rows with a valid depth for ρ to be trusted.
     min_valid_rows: int = 3
 
@@ -114,32 +104,15 @@ def target_pixel(det: Detection, spec: TargetSpec, K: Array, depth_m: float,
     return u, v
 
 
-def body_semi_axes_m(spec: TargetSpec) -> Array:
-    """Semi-axes (m) of the target's body ellipsoid along its x, y, z (see BODY_SEMI_AXES)."""
-    if spec.cls not in BODY_SEMI_AXES:
-        return np.full(3, 0.5 * min(spec.width_m, spec.height_m))
-    of_w, of_h = BODY_SEMI_AXES[spec.cls]
-    return np.asarray(of_w) * spec.width_m + np.asarray(of_h) * spec.height_m
-
-
-def centre_offset_m(spec: TargetSpec, ray_world: Array | None = None, R_wt: Array | None = None) -> float:
-    """Distance (m) from the visible surface to the target's centre along the viewing ray.
-
-    The body ellipsoid's radius along the ray; without a ray or orientation, the mean of its
-    two horizontal semi-axes.
-    """
-    a = body_semi_axes_m(spec)
-    if ray_world is None or R_wt is None:
-        return float(0.5 * (a[0] + a[1]))
-    d = np.asarray(R_wt, dtype=float).T @ (np.asarray(ray_world, dtype=float) / np.linalg.norm(ray_world))
-    return float(1.0 / np.sqrt(np.sum((d / a) ** 2)))
-
-
 def measure(frame: CameraFrame, det: Detection, spec: TargetSpec,
-            settings: DepthSettings = DepthSettings(), R_wt: Array | None = None) -> Measurement | None:
+            settings: DepthSettings = DepthSettings(), R_wt: Array | None = None,
+            iterations: int = 3) -> Measurement | None:
     """The world position of ``spec``'s centre seen as ``det`` in ``frame``; None without valid depth.
 
-    ``R_wt`` is the target's current orientation estimate (for the surface-to-centre offset).
+    ``R_wt`` is the target's current orientation estimate (the script's heading if None).  The
+    centre starts as the box centre a little behind ρ and is refined ``iterations`` times with
+    the body model: centre pixel = box centre + (expected centre − expected box centre), centre
+    depth = ρ + (expected centre depth − expected ρ).
     """
     if frame.depth_m is None:
         return None
@@ -148,18 +121,26 @@ def measure(frame: CameraFrame, det: Detection, spec: TargetSpec,
         return None
     h, w = frame.rgb.shape[:2]
     K = np.asarray(frame.K, dtype=float)
+    R = yaw_rotation(spec.heading_rad) if R_wt is None else np.asarray(R_wt, dtype=float)
+    u_box = 0.5 * (float(np.clip(det.u_min_px, 0, w)) + float(np.clip(det.u_max_px, 0, w)))
+    v_box = 0.5 * (float(np.clip(det.v_min_px, 0, h)) + float(np.clip(det.v_max_px, 0, h)))
     u, v = target_pixel(det, spec, K, rho, w, h)
-    surface = np.asarray(back_project(u, v, rho, K, frame.p_world, frame.R_wc), dtype=float)
-    ray = surface - np.asarray(frame.p_world, dtype=float)
-    ray /= np.linalg.norm(ray)
-    offset = centre_offset_m(spec, ray, R_wt if R_wt is not None else yaw_rotation(spec.heading_rad))
-    p_world = surface + offset * ray
-    # Noise in the optical frame (x right, y down, z forward), then rotated to the world.
+    z = rho + 0.25 * min(spec.width_m, spec.height_m)
+    for _ in range(iterations):
+        guess = np.asarray(back_project(u, v, z, K, frame.p_world, frame.R_wc), dtype=float)
+        ev = expected_view(spec, guess, R, K, frame.p_world, frame.R_wc, w, h)
+        if ev is None:
+            break
+        u, v = u_box + ev.centre_u_px - ev.box_u_px, v_box + ev.centre_v_px - ev.box_v_px
+        z = rho + ev.centre_depth_m - ev.rho_m
+    p_world = np.asarray(back_project(u, v, z, K, frame.p_world, frame.R_wc), dtype=float)
+    # Noise in the optical frame (x right, y down, z forward), then rotated to the world; the
+    # body model's offset is uncertain by a part of the target's size.
     sigma_u = settings.pixel_std_px + settings.pixel_std_box_fraction * (det.u_max_px - det.u_min_px)
     sigma_v = settings.pixel_std_px + settings.pixel_std_box_fraction * (det.v_max_px - det.v_min_px)
-    rho_c = rho + offset
-    sx, sy = rho_c * sigma_u / K[0, 0], rho_c * sigma_v / K[1, 1]
-    sz = math.hypot(settings.depth_std_m + settings.depth_std_per_m * rho, 0.5 * offset)
+    sx, sy = z * sigma_u / K[0, 0], z * sigma_v / K[1, 1]
+    sz = math.hypot(settings.depth_std_m + settings.depth_std_per_m * rho,
+                    settings.offset_std_fraction * max(z - rho, 0.0))
     R_wo = np.asarray(frame.R_wc, dtype=float) @ BODY_TO_OPTICAL.T
     cov = R_wo @ np.diag([sx**2, sy**2, sz**2]) @ R_wo.T
     return Measurement(det, u, v, rho, p_world, cov)

@@ -64,9 +64,10 @@ class ColorSettings:
     saturation_min_fraction: float = 0.35
     #: A class colour with saturation below this is treated as neutral (white, grey).
     neutral_saturation: float = 0.2
-    #: Neutral classes: largest saturation, and smallest value relative to the image's bright end.
-    neutral_saturation_max: float = 0.16
-    neutral_value_min_fraction: float = 0.8
+    #: Neutral classes: largest saturation (a hazy horizon is about 0.13), and smallest value
+    #: relative to the image's bright end (the shaded grey parts of a white plane are about 0.45).
+    neutral_saturation_max: float = 0.09
+    neutral_value_min_fraction: float = 0.35
     #: Pixels darker than this (0..1, after brightness normalisation) carry no usable hue.
     value_min: float = 0.08
     #: Smallest blob area (px²).

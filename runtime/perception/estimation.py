@@ -94,6 +94,14 @@ class TargetFilter:
         """Correct with a measured centre ``z_world`` (3,) m of covariance ``R_world`` (3, 3) m²."""
         self._kf.update(np.asarray(z_world, dtype=float), R=np.asarray(R_world, dtype=float))
 
+    def open_velocity(self, velocity_std_m_s: float) -> None:
+        """Forget what is known of the velocity (a manoeuvre): its covariance becomes σ² I, uncorrelated."""
+        P = np.array(self._kf.P, dtype=float)
+        P[3:, :] = 0.0
+        P[:, 3:] = 0.0
+        P[3:, 3:] = velocity_std_m_s**2 * np.eye(3)
+        self._kf.P = P
+
     def predict_ahead(self, dt_s: float, steps: int) -> tuple[Array, Array]:
         """Positions (steps+1, 3) m and velocities (steps+1, 3) m/s at t, t+dt, …, t+steps·dt."""
         F = transition_matrix(dt_s)
@@ -131,27 +139,43 @@ class OrientationEstimator:
     Below ``speed_on_m_s`` a target that has never moved keeps its preliminary heading t_R;
     once it moves faster than ``speed_on_m_s`` its frame follows the velocity until the speed
     falls below ``speed_off_m_s``, where the last motion frame is held, so that the noisy
-    direction of a near-zero velocity does not spin the estimate.
+    direction of a near-zero velocity does not spin the estimate.  The direction is taken from
+    the velocity low-passed with time constant ``smoothing_time_s`` (0: the raw velocity, as in
+    the paper), which steadies the heading of a slow target at the cost of a lag in turns.
     """
 
-    def __init__(self, heading_rad: float, speed_on_m_s: float = 0.6, speed_off_m_s: float = 0.3) -> None:
+    def __init__(self, heading_rad: float, speed_on_m_s: float = 0.6, speed_off_m_s: float = 0.3,
+                 smoothing_time_s: float = 0.0) -> None:
         if not 0.0 <= speed_off_m_s <= speed_on_m_s:
             msg = f'speed_off_m_s {speed_off_m_s!r} must be in [0, speed_on_m_s={speed_on_m_s!r}]'
             raise PerceptionError(msg)
+        if smoothing_time_s < 0.0:
+            msg = f'smoothing_time_s {smoothing_time_s!r} must be >= 0'
+            raise PerceptionError(msg)
         self.speed_on_m_s = speed_on_m_s
         self.speed_off_m_s = speed_off_m_s
+        self.smoothing_time_s = smoothing_time_s
         self.R_wt = yaw_rotation(heading_rad)
         self.following_motion = False
+        self._v_smooth: Array | None = None
 
-    def update(self, v_world: Array) -> Array:
-        """The target frame R_wt (3, 3) given the current estimated velocity (3,) m/s."""
-        speed = float(np.linalg.norm(v_world))
+    def update(self, v_world: Array, dt_s: float = 0.0) -> Array:
+        """The target frame R_wt (3, 3) given the estimated velocity (3,) m/s, ``dt_s`` after the last call."""
+        v = np.asarray(v_world, dtype=float)
+        speed = float(np.linalg.norm(v))
         threshold = self.speed_off_m_s if self.following_motion else self.speed_on_m_s
         self.following_motion = speed > threshold
-        if self.following_motion:
-            R = rotation_from_velocity(v_world)
-            if R is not None:
-                self.R_wt = R
+        if not self.following_motion:
+            self._v_smooth = None
+            return self.R_wt
+        if self._v_smooth is None or self.smoothing_time_s == 0.0:
+            self._v_smooth = v.copy()
+        else:
+            alpha = 1.0 - math.exp(-max(dt_s, 0.0) / self.smoothing_time_s)
+            self._v_smooth = self._v_smooth + alpha * (v - self._v_smooth)
+        R = rotation_from_velocity(self._v_smooth)
+        if R is not None:
+            self.R_wt = R
         return self.R_wt
 
 

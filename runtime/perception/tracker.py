@@ -14,8 +14,8 @@ from runtime.frame import CameraFrame, Detection
 from runtime.perception.association import GATE_CHI2_3D, assign
 from runtime.perception.depth import DepthSettings, Measurement, measure
 from runtime.perception.errors import PerceptionError
-from runtime.perception.estimation import OrientationEstimator, TargetFilter
-from runtime.state import TargetPrediction, TargetState
+from runtime.perception.estimation import OrientationEstimator, TargetFilter, yaw_of
+from runtime.state import TargetPrediction, TargetState, yaw_rotation
 from shotlang.plan import Circle, ConstantVelocity, Motion, Plan, Static, TargetSpec, Waypoints
 
 Array = NDArray[np.float64]
@@ -47,11 +47,13 @@ class TrackerSettings:
     lost_timeout_s: float = 2.0
     #: Squared Mahalanobis gate of a measurement to a track's prediction.
     gate_chi2: float = GATE_CHI2_3D
+    #: Wider gate for a track that no detection fits, taken as a manoeuvre (sudden turn).
+    manoeuvre_gate_chi2: float = 150.0
     #: A LOST target is picked up again by an unclaimed detection of its class this close (m)
     #: to where it was lost.
     reacquire_radius_m: float = 6.0
     #: Process noise: std of the unmodelled acceleration of moving and of static targets.
-    acceleration_std_moving_m_s2: float = 1.0
+    acceleration_std_moving_m_s2: float = 2.0
     acceleration_std_static_m_s2: float = 0.05
     #: Uncertainty of a start position from the plan, and of an unknown start velocity.
     prior_position_std_m: float = 1.0
@@ -61,6 +63,8 @@ class TrackerSettings:
     #: Orientation hysteresis (m/s): follow the velocity above ``speed_on``, hold below ``speed_off``.
     speed_on_m_s: float = 0.6
     speed_off_m_s: float = 0.3
+    #: Time constant (s) of the low-pass on the velocity whose direction gives the heading.
+    heading_smoothing_s: float = 0.5
     #: Depth validity and measurement noise; None takes the range of the plan's depth camera.
     depth: DepthSettings | None = None
 
@@ -122,10 +126,12 @@ class _Track:
         self.spec = spec
         self.settings = settings
         self.filter: TargetFilter | None = None
-        self.orientation = OrientationEstimator(spec.heading_rad, settings.speed_on_m_s, settings.speed_off_m_s)
+        self.orientation = OrientationEstimator(spec.heading_rad, settings.speed_on_m_s, settings.speed_off_m_s,
+                                                settings.heading_smoothing_s)
         self.last_seen_s = -math.inf
         self.status = TrackStatus.WAITING
         self.frozen: TargetState | None = None
+        self.last_speed_m_s = 0.0
 
     @property
     def acceleration_std_m_s2(self) -> float:
@@ -159,6 +165,8 @@ class Tracker:
         self.classes = frozenset(t.cls for t in plan.targets)
         self._tracks = [_Track(spec, settings) for spec in plan.targets]
         self._started = False
+        self._det_index: dict[int, int] = {}
+        self._last_t_s = -math.inf
 
     def _start_from_scene(self, t_s: float) -> None:
         for track in self._tracks:
@@ -183,13 +191,17 @@ class Tracker:
         pair: dict[tuple[int, int], Measurement] = {}
         if frame is not None:
             for i, track in enumerate(self._tracks):
+                # The body model is used level: a noisy climb rate must not tilt it and move
+                # the measurement, which would feed back into the velocity.
+                level_R = yaw_rotation(yaw_of(track.orientation.R_wt))
                 for j, det in enumerate(kept):
                     if det.cls == track.spec.cls:
-                        m = measure(frame, det, track.spec, depth, track.orientation.R_wt)
+                        m = measure(frame, det, track.spec, depth, level_R)
                         if m is not None:
                             pair[(i, j)] = m
         measured: dict[str, Measurement] = {}
         claimed: set[int] = set()
+        self._det_index = {id(d): j for j, d in enumerate(kept)}
         active = [i for i, tr in enumerate(self._tracks) if tr.filter is not None and tr.status is not TrackStatus.LOST]
         cost = np.full((len(active), len(kept)), np.inf)
         for a, i in enumerate(active):
@@ -201,15 +213,17 @@ class Tracker:
                     cost[a, j] = flt.mahalanobis_sq(m.p_world, m.covariance_world)
         result = assign(cost, self.settings.gate_chi2)
         for a, j in result.matches:
-            i = active[a]
-            track = self._tracks[i]
-            m = pair[(i, j)]
-            assert track.filter is not None
-            track.filter.update(m.p_world, m.covariance_world)
-            track.last_seen_s = t_s
-            track.status = TrackStatus.TRACKING
-            measured[track.spec.name] = m
-            claimed.add(j)
+            self._correct(active[a], pair[(active[a], j)], t_s, measured, claimed, manoeuvre=False)
+        # A target that manoeuvred (a plane turning at a waypoint) falls outside the gate: an
+        # unclaimed detection of its class inside the wider manoeuvre gate is taken, after
+        # opening the velocity uncertainty so that the filter follows the new motion.
+        free = cost.copy()
+        free[[a for a, _ in result.matches], :] = np.inf
+        free[:, sorted(claimed)] = np.inf
+        loose = assign(free, self.settings.manoeuvre_gate_chi2)
+        for a, j in loose.matches:
+            if a in result.unmatched_tracks:
+                self._correct(active[a], pair[(active[a], j)], t_s, measured, claimed, manoeuvre=True)
         # Tracks without an estimate take a free detection of their class; LOST tracks take one
         # near where they were lost.
         for i, track in enumerate(self._tracks):
@@ -222,7 +236,9 @@ class Tracker:
                     continue
                 if track.status is TrackStatus.LOST and track.frozen is not None:
                     dist = float(np.linalg.norm(m.p_world - track.frozen.p_world))
-                    if dist > self.settings.reacquire_radius_m:
+                    # It may have gone on at its last speed since it was last seen.
+                    reach = self.settings.reacquire_radius_m + track.last_speed_m_s * (t_s - track.last_seen_s)
+                    if dist > reach:
                         continue
                 else:
                     dist = float(m.u_px)  # first detections: take them left to right
@@ -244,14 +260,28 @@ class Tracker:
                 # Freeze where the target was last predicted, at rest: the loop holds on it.
                 current = track.state()
                 assert current is not None
+                track.last_speed_m_s = float(np.linalg.norm(current.v_world))
                 track.frozen = replace(current, v_world=np.zeros(3))
                 track.status = TrackStatus.LOST
             else:
                 track.status = TrackStatus.COASTING
         for track in self._tracks:
             if track.filter is not None and track.frozen is None:
-                track.orientation.update(track.filter.v_world)
+                track.orientation.update(track.filter.v_world, t_s - self._last_t_s)
+        self._last_t_s = t_s
         return self._answer(t_s, measured, kept)
+
+    def _correct(self, i: int, m: Measurement, t_s: float, measured: dict[str, Measurement],
+                 claimed: set[int], manoeuvre: bool) -> None:
+        track = self._tracks[i]
+        assert track.filter is not None
+        if manoeuvre:
+            track.filter.open_velocity(self.settings.initial_velocity_std_m_s)
+        track.filter.update(m.p_world, m.covariance_world)
+        track.last_seen_s = t_s
+        track.status = TrackStatus.TRACKING
+        measured[track.spec.name] = m
+        claimed.add(self._det_index[id(m.detection)])
 
     def _answer(self, t_s: float, measured: dict[str, Measurement], kept: tuple[Detection, ...]) -> TrackerUpdate:
         dt, steps = self.plan.controller.dt_s, self.plan.controller.horizon_steps

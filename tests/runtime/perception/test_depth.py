@@ -11,7 +11,7 @@ import pytest
 from runtime.frame import CameraFrame, Detection
 from runtime.optics import calibration_matrix, project
 from runtime.state import yaw_rotation
-from runtime.perception import DepthSettings, box_depth_m, centre_offset_m, measure, target_pixel
+from runtime.perception import DepthSettings, box_depth_m, measure, target_pixel
 from tests.plans import person, sim_camera
 from tests.runtime.perception.synthetic import Body, look_at, render
 
@@ -49,17 +49,6 @@ def test_box_depth_without_enough_valid_rows_is_none():
 def test_box_depth_clips_the_box_to_the_image():
     depth = np.full((4, 4), 3.0, dtype=np.float32)
     assert box_depth_m(depth, _det(-10, -10, 50, 50), 0.3, 60.0) == pytest.approx(3.0)
-
-
-def test_centre_offset_of_a_person_seen_from_the_front_is_half_the_torso_depth():
-    # Facing south, seen from the south: the ray runs north, along the person's −x axis.
-    assert centre_offset_m(person(), np.array([0.0, 1.0, 0.0]), yaw_rotation(-math.pi / 2)) == pytest.approx(0.07)
-
-
-def test_centre_offset_of_a_plane_seen_nose_on_is_half_its_length():
-    plane = replace(person(), cls='plane', height_m=3.0, width_m=10.0)
-    assert centre_offset_m(plane, np.array([-1.0, 0.0, 0.0]), np.eye(3)) == pytest.approx(5.0)
-    assert centre_offset_m(plane, np.array([0.0, 1.0, 0.0]), np.eye(3)) == pytest.approx(0.9)
 
 
 def test_measured_centre_of_a_rendered_person_is_within_ten_centimetres():
@@ -120,4 +109,3 @@ def test_measurement_covariance_is_long_along_the_viewing_ray():
 def test_frame_without_depth_gives_no_measurement():
     frame = CameraFrame(0.0, 'cine', np.zeros((10, 10, 3), np.uint8), None, np.eye(3), np.eye(3), np.zeros(3))
     assert measure(frame, _det(0, 0, 5, 5), person()) is None
-    assert math.isfinite(centre_offset_m(person()))
