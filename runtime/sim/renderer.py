@@ -118,9 +118,8 @@ def disk_kernel(diameter_px: float) -> NDArray[np.float32]:
 #: Blur layers: edges of |circle of confusion| in px at full resolution, and each layer's diameter.
 COC_EDGES_PX = (SHARP_COC_PX, 3.0, 6.0, 12.0, 24.0, 48.0, math.inf)
 COC_LAYER_PX = (2.1, 4.2, 8.5, 17.0, 34.0, MAX_COC_PX)
-#: Table of blur layer against log-depth: range of ln(depth / m) and number of entries.
-LUT_LOG_DEPTH = (math.log(0.05), math.log(1e5))
-LUT_SIZE = 4096
+#: Table of blur layer against log-depth: range of ln(depth / m) (256 entries, 6 % apart).
+LUT_LOG_DEPTH = (math.log(NEAR_PLANE_M), math.log(1e5))
 
 
 class Renderer:
@@ -323,9 +322,25 @@ class Renderer:
                  coc_px_per_m: float) -> NDArray[np.uint8]:
         """Thin-lens defocus: per-pixel circle of confusion, layered disk blur composited back to front."""
         layer = self._blur_layers(depth, vehicle, coc_px_per_m)
-        if not layer.any():
+        blurred = layer != 0
+        rows, cols = np.flatnonzero(blurred.any(axis=1)), np.flatnonzero(blurred.any(axis=0))
+        if rows.size == 0:
             return rgb
+        # Work only on the region that blurs, grown by the largest blur radius present.
         H, W = depth.shape
+        biggest = COC_LAYER_PX[int(np.abs(layer[rows[0]:rows[-1] + 1, cols[0]:cols[-1] + 1]).max()) - 1] * self.scale
+        margin = int(math.ceil(biggest / 2.0)) + 4
+        v0, v1 = max(0, rows[0] - margin) // 2 * 2, min(H, rows[-1] + 1 + margin)
+        u0, u1 = max(0, cols[0] - margin) // 2 * 2, min(W, cols[-1] + 1 + margin)
+        if (v0, v1, u0, u1) == (0, H, 0, W):
+            return self._defocus_region(rgb, layer)
+        out = rgb.copy()
+        out[v0:v1, u0:u1] = self._defocus_region(rgb[v0:v1, u0:u1], layer[v0:v1, u0:u1])
+        return out
+
+    def _defocus_region(self, rgb: NDArray[np.uint8], layer: NDArray[np.int8]) -> NDArray[np.uint8]:
+        """Layered blur of one image region given each pixel's blur layer."""
+        H, W = layer.shape
         work = 2 if min(H, W) >= 200 else 1  # the blurred layers are processed at half resolution
         Wh, Hh = max(1, W // work), max(1, H // work)
         small = cv2.resize(rgb, (Wh, Hh), interpolation=cv2.INTER_AREA).astype(np.float32)
@@ -382,24 +397,21 @@ class Renderer:
                      ) -> NDArray[np.int8]:
         """Blur layer of each pixel: 0 sharp, k > 0 behind the focus, −k in front (|coc| in layer k's range)."""
         f, F, A = vehicle.focal_length_m, vehicle.focus_distance_m, vehicle.aperture_fnum
-        # The circle of confusion depends on depth only: tabulate it over log-depth once per frame.
-        log_d = np.linspace(LUT_LOG_DEPTH[0], LUT_LOG_DEPTH[1], LUT_SIZE)
-        d = np.exp(log_d)
+        # The circle of confusion depends on depth only: tabulate it over log-depth once per frame,
+        # 255 entries from LUT_LOG_DEPTH[0] to [1] and a last one for the sky (depth 0, at infinity).
+        lo, hi = LUT_LOG_DEPTH
+        d = np.append(np.exp(np.linspace(lo, hi, 255)), 1e9)
         coc = optics.blur_diameter_m(f, F, A, d) * coc_px_per_m
         edges = np.asarray(COC_EDGES_PX) * self.scale
         k = np.searchsorted(edges, coc, side='right')
         lut = np.where(d < F, -k, k).astype(np.int8)
-        sky_layer = lut[-1]
         if not lut.any():
             return np.zeros(depth.shape, np.int8)
-        scale = (LUT_SIZE - 1) / (LUT_LOG_DEPTH[1] - LUT_LOG_DEPTH[0])
-        # Sky pixels (depth 0) take the last entry, as far as the table goes.
-        logs = cv2.log(np.maximum(depth, np.float32(math.exp(LUT_LOG_DEPTH[0]))))
-        idx = np.clip((logs - np.float32(LUT_LOG_DEPTH[0])) * np.float32(scale) + np.float32(0.5), 0, LUT_SIZE - 1)
-        layer = lut[idx.astype(np.int16)]
-        if sky_layer != lut[0]:
-            layer[depth <= 0.0] = sky_layer
-        return layer
+        scale = 254.0 / (hi - lo)
+        # ln 0 = −inf saturates to 255 through the absolute value, so the sky takes the last entry;
+        # nothing is nearer than the near plane, so the argument is never below entry 0.
+        idx = cv2.convertScaleAbs(cv2.log(depth), alpha=scale, beta=-lo * scale + 0.5)
+        return cv2.LUT(idx, lut.view(np.uint8)).view(np.int8)
 
     @staticmethod
     def _blur_layer(img: NDArray[np.float32], where: NDArray[np.bool_], diameter_px: float
