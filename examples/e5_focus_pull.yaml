@@ -14,7 +14,8 @@
 # at 0; f 5-10 mm, F 0.4-7 m, v_f and v_F within +-0.5 mm/s and m/s); the aperture is not
 # controllable on this lens. Controller: real experiments, dt = 0.5 s, N = 5.
 # Weights: the E5 row of the real-experiment weights table: w_Dn 300, w_im.x 1, w_im.y 0,
-# w_d 0, w_f 1 (no viewpoint term: the camera's orientation is not controlled either).
+# w_d 0, w_f 1. The views carry w_R = w_d = 0 (the camera's orientation is not controlled
+# either): they only state the distances, so that `shot lint` checks the focus goals.
 #
 # Not stated in the paper, chosen here:
 # - the fixed aperture f/2.8; the layout: camera 1 m above the ground looking north, the bottle
