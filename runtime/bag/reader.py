@@ -332,6 +332,60 @@ def _gimbal_rotations(series: _Series, frames_of_interest: Sequence[str]) -> dic
     return {k: _Series(v) for k, v in out.items()}
 
 
+def _tf_tree(series: dict[str, _Series]) -> dict[str, tuple[str, np.ndarray, np.ndarray]]:
+    """child → (parent, R, t) of every rigid transform (/tf_static, and the first /tf of each child)."""
+    tree: dict[str, tuple[str, np.ndarray, np.ndarray]] = {}
+    for role in ('tf', 'tf_static'):  # static last: it wins
+        seen: set[str] = set()
+        for msg in series[role].msgs:
+            for tf in msg.transforms:
+                if tf.child_frame_id in seen:
+                    continue
+                seen.add(tf.child_frame_id)
+                tree[tf.child_frame_id] = (tf.header.frame_id, m.rotation(tf.transform.rotation),
+                                           m.xyz(tf.transform.translation))
+    return tree
+
+
+def _chain(tree: dict[str, tuple[str, np.ndarray, np.ndarray]], base: str,
+           frame: str) -> tuple[np.ndarray, np.ndarray] | None:
+    """(R, t) placing ``frame`` in ``base`` through the tf tree, None when they are not connected."""
+    R, t, cur = np.eye(3), np.zeros(3), frame
+    for _ in range(64):
+        if cur == base:
+            return R, t
+        if cur not in tree:
+            return None
+        parent, Rc, tc = tree[cur]
+        R, t, cur = Rc @ R, Rc @ t + tc, parent
+    return None
+
+
+def _foreign_mounts(series: dict[str, _Series], problems: list[str], path: Path,
+                    roles: dict[str, str]) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Camera body (FLU) pose in the odometry's child frame, per camera, from a foreign bag's tf tree.
+
+    Frames named ``*optical_frame`` (REP 103) are optical (z forward) and turned into the body frame.
+    """
+    if not len(series['odom']):
+        return {}
+    base = series['odom'].msgs[0].child_frame_id
+    tree = _tf_tree(series)
+    mounts = {}
+    for camera, role in (('cine', 'cine_image'), ('perception', 'perception_color')):
+        if not len(series[role]):
+            continue
+        frame = series[role].msgs[0].header.frame_id
+        found = _chain(tree, base, frame) if base and frame else None
+        if found is None:
+            problems.append(f'{path}: no tf from {base or "(odometry child frame)"} to {frame or "(no frame id)"} '
+                            f'of {roles[role]}: camera taken along the body x axis (camera_pitch_deg)')
+            continue
+        R, t = found
+        mounts[camera] = (R @ m.BODY_TO_OPTICAL if frame.endswith('optical_frame') else R, t)
+    return mounts
+
+
 def _tick_stamps(series: dict[str, _Series], dt_s: float) -> tuple[np.ndarray, str]:
     for role in ('sequence', 'mpc_status'):
         if len(series[role]):
@@ -373,6 +427,8 @@ def _ticks(series: dict[str, _Series], tmap: TopicMap, dt_s: float | None,
                  if initial_lens else "the plan's start values")
         problems.append(f'{path}: topic {roles["lens"]} missing: lens taken as fixed at {where}')
     tfs = _gimbal_rotations(series['tf'], (m.DRONE, m.GIMBAL))
+    mounts = {} if len(tfs[m.GIMBAL]) else _foreign_mounts(series, problems, path, roles)
+    camera_mount = mounts.get('cine', mounts.get('perception'))
     static = {}
     for msg in series['tf_static'].msgs:
         for tf in msg.transforms:
@@ -389,7 +445,10 @@ def _ticks(series: dict[str, _Series], tmap: TopicMap, dt_s: float | None,
             continue
         p, R_wb, v = _vehicle_pose(odom, tmap)
         gimbal = tfs[m.GIMBAL].nearest(stamp_ns, tol)
-        R_wc = R_wb @ m.rotation(gimbal.rotation) if gimbal is not None else R_wb @ R_pitch
+        if gimbal is not None:
+            R_wc = R_wb @ m.rotation(gimbal.rotation)
+        else:
+            R_wc = R_wb @ camera_mount[0] if camera_mount is not None else R_wb @ R_pitch
         lens = series['lens'].nearest(stamp_ns, odom_tol)
         if lens is not None:
             f, F, A = float(lens.focal_length_m), float(lens.focus_distance_m), float(lens.aperture_fnum)
@@ -407,8 +466,19 @@ def _ticks(series: dict[str, _Series], tmap: TopicMap, dt_s: float | None,
         dets = series['detections'].nearest(stamp_ns, tol)
         sps = series['setpoints'].nearest(stamp_ns, tol)
         frame_tol = max(tol, round(0.5 * dt * 1e9))
-        cine = _frame(series, 'cine', stamp_ns, frame_tol, t0_ns, vehicle, static.get(m.CINE_OPTICAL))
-        perc = _frame(series, 'perception', stamp_ns, frame_tol, t0_ns, vehicle, static.get(m.PERCEPTION_OPTICAL))
+        poses = {}
+        for camera, child in (('cine', m.CINE_OPTICAL), ('perception', m.PERCEPTION_OPTICAL)):
+            if camera in mounts:  # foreign: the camera's mount on the body
+                R_b, t_b = mounts[camera]
+                poses[camera] = (R_wb @ R_b, p + R_wb @ t_b)
+            elif child in static:  # ours: the static mount of the optical frame on the gimbal
+                mount = static[child]
+                poses[camera] = (R_wc @ m.rotation(mount.rotation) @ m.BODY_TO_OPTICAL,
+                                 p + R_wc @ m.xyz(mount.translation))
+            else:
+                poses[camera] = (R_wc, p)
+        cine = _frame(series, 'cine', stamp_ns, frame_tol, t0_ns, *poses['cine'])
+        perc = _frame(series, 'perception', stamp_ns, frame_tol, t0_ns, *poses['perception'])
         ticks.append(Tick(
             t_s=t_s, segment=seq.name if seq is not None else '', vehicle=vehicle,
             targets_true=m.targets_of(truth) if truth is not None else (),
@@ -423,9 +493,9 @@ def _ticks(series: dict[str, _Series], tmap: TopicMap, dt_s: float | None,
     return ticks, t0_ns
 
 
-def _frame(series: dict[str, _Series], camera: str, stamp_ns: int, tol_ns: int, t0_ns: int, vehicle: VehicleState,
-           mount: Any | None) -> CameraFrame | None:
-    """The camera's image nearest the tick, with its depth and K, posed from the vehicle and the mount."""
+def _frame(series: dict[str, _Series], camera: str, stamp_ns: int, tol_ns: int, t0_ns: int, R_wc: np.ndarray,
+           p_world: np.ndarray) -> CameraFrame | None:
+    """The camera's image nearest the tick, with its depth and K, at camera pose ``R_wc``, ``p_world``."""
     color_role, depth_role, info_role = ((('cine_image', 'cine_depth', 'cine_info')) if camera == 'cine'
                                          else ('perception_color', 'perception_depth', 'perception_info'))
     images = series[color_role]
@@ -445,9 +515,4 @@ def _frame(series: dict[str, _Series], camera: str, stamp_ns: int, tol_ns: int, 
         return None
     info = series[info_role].nearest(img_ns, tol_ns)
     K = m.K_of(info) if info is not None else np.full((3, 3), np.nan)
-    R_wc, p = vehicle.R_wc, vehicle.p_world
-    if mount is not None:
-        R_g_opt = m.rotation(mount.rotation)
-        R_wc = vehicle.R_wc @ R_g_opt @ m.BODY_TO_OPTICAL
-        p = vehicle.p_world + vehicle.R_wc @ m.xyz(mount.translation)
-    return m.frame_of(rgb, depth, K, (img_ns - t0_ns) * 1e-9, camera, R_wc, p)
+    return m.frame_of(rgb, depth, K, (img_ns - t0_ns) * 1e-9, camera, R_wc, p_world)

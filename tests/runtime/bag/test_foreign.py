@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 import pytest
 from rosbags.rosbag1 import Writer as Writer1
-from rosbags.typesys import Stores, get_typestore
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from scipy.spatial.transform import Rotation
 
 from runtime.bag import BagError, TopicMap, read_flight
@@ -17,6 +17,7 @@ from runtime.replay import replay
 from shotlang.plan import Plan
 
 NOETIC = get_typestore(Stores.ROS1_NOETIC)
+NOETIC.register(get_types_from_msg('geometry_msgs/TransformStamped[] transforms', 'tf2_msgs/msg/TFMessage'))
 T = NOETIC.types
 START_NS = 1_700_000_000_000_000_000
 W, H = 64, 36
@@ -56,10 +57,35 @@ def _info(ns: int) -> Any:
                                            binning_x=0, binning_y=0, roi=roi)
 
 
-def write_mavros_bag(path: Path, seconds: float = 6.0, odom_hz: float = 30.0, ned: bool = False) -> Path:
+PITCH_RAD = math.radians(10.0)
+
+
+def _mount_tf() -> Any:
+    """base_link → camera_link 10 cm ahead, 5 cm below, pitched 10° down; camera_link → its optical frame."""
+    def tf(parent: str, child: str, t: tuple[float, float, float], R: np.ndarray) -> Any:
+        x, y, z, w = Rotation.from_matrix(R).as_quat()
+        return T['geometry_msgs/msg/TransformStamped'](
+            header=_header(START_NS, parent), child_frame_id=child,
+            transform=T['geometry_msgs/msg/Transform'](
+                translation=T['geometry_msgs/msg/Vector3'](x=t[0], y=t[1], z=t[2]),
+                rotation=T['geometry_msgs/msg/Quaternion'](x=x, y=y, z=z, w=w)))
+
+    c, s_ = math.cos(PITCH_RAD), math.sin(PITCH_RAD)
+    pitch_down = np.array([[c, 0.0, s_], [0.0, 1.0, 0.0], [-s_, 0.0, c]])
+    link_to_optical = np.array([[0.0, 0.0, 1.0], [-1.0, 0.0, 0.0], [0.0, -1.0, 0.0]])  # columns: optical x, y, z
+    return T['tf2_msgs/msg/TFMessage'](transforms=[
+        tf('base_link', 'camera_link', (0.1, 0.0, -0.05), pitch_down),
+        tf('camera_link', 'camera_color_optical_frame', (0.0, 0.0, 0.0), link_to_optical)])
+
+
+def write_mavros_bag(path: Path, seconds: float = 6.0, odom_hz: float = 30.0, ned: bool = False,
+                     mount_tf: bool = False) -> Path:
     """Odometry at 30 Hz flying north at 1 m/s, 2 m up, heading north; RGB-D frames at 15 Hz."""
     writer = Writer1(path)
     writer.open()
+    if mount_tf:
+        static = writer.add_connection('/tf_static', 'tf2_msgs/msg/TFMessage', typestore=NOETIC, latching=1)
+        writer.write(static, START_NS, NOETIC.serialize_ros1(_mount_tf(), 'tf2_msgs/msg/TFMessage'))
     conns = {
         'odom': writer.add_connection('/mavros/local_position/odom', 'nav_msgs/msg/Odometry', typestore=NOETIC),
         'color': writer.add_connection('/camera/color/image_raw', 'sensor_msgs/msg/Image', typestore=NOETIC),
@@ -157,3 +183,22 @@ def test_one_topic_can_serve_two_roles(mavros_bag: Path) -> None:
     tick = read_flight(mavros_bag, tmap, dt_s=0.3).ticks[0]
     assert tick.cine_frame is not None and tick.perception_frame is not None
     assert tick.cine_frame.rgb.shape == tick.perception_frame.rgb.shape == (36, 64, 3)
+
+
+def test_realsense_optical_frame_on_a_tf_mount_gives_the_camera_pose(tmp_path: Path) -> None:
+    bag = write_mavros_bag(tmp_path / 'tf.bag', seconds=1.0, mount_tf=True)
+    flight = read_flight(bag, TopicMap.parse(['preset=mavros-realsense']), dt_s=0.3)
+    frame = flight.ticks[1].perception_frame
+    assert frame is not None and not any('no tf from' in p for p in flight.problems)
+    # Heading north, pitched 10° down: the optical axis is (0, cos 10°, −sin 10°) = (0, 0.9848, −0.1736).
+    assert frame.R_wc[:, 0] == pytest.approx([0.0, 0.98481, -0.17365], abs=1e-5)
+    assert frame.R_wc[:, 2] == pytest.approx([0.0, 0.17365, 0.98481], abs=1e-5)
+    # 10 cm ahead (north) and 5 cm below the body origin at (0, 0.3, 2).
+    assert frame.p_world == pytest.approx([0.0, 0.4, 1.95], abs=1e-9)
+    assert flight.ticks[1].vehicle.R_wc == pytest.approx(frame.R_wc)
+
+
+def test_camera_without_a_tf_mount_is_taken_along_the_body_axis(mavros_bag: Path) -> None:
+    flight = read_flight(mavros_bag, TopicMap.parse(['preset=mavros-realsense']), dt_s=0.3)
+    assert (f'{mavros_bag}: no tf from base_link to camera_color_optical_frame of /camera/color/image_raw: '
+            'camera taken along the body x axis (camera_pitch_deg)') in flight.problems
