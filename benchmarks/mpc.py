@@ -30,6 +30,7 @@ from shotlang.plan import (
     FocalLengthTerm,
     FocusTerm,
     FrameTerm,
+    Motion,
     ObstacleSpec,
     Plan,
     SceneSpec,
@@ -107,7 +108,7 @@ def closed_loop(plan: Plan, ticks: int, vehicle: VehicleState | None = None, sol
 
 def with_controller(plan: Plan, horizon: int, solver: str) -> Plan:
     """The plan with another horizon and solver."""
-    return replace(plan, controller=replace(plan.controller, horizon_steps=horizon, solver=solver))
+    return replace(plan, controller=replace(plan.controller, horizon_steps=horizon, solver=solver))  # type: ignore[arg-type]
 
 
 def one_target_plan(horizon: int = 5, solver: str = 'ipopt') -> Plan:
@@ -139,7 +140,7 @@ def three_target_plan(horizon: int = 5, solver: str = 'ipopt', duration_s: float
         avoid_occlusion=('actor', 'friend', 'car'),
         avoid_collision=('actor', 'friend', 'car', 'cactus-1', 'cactus-2'),
     )
-    motions = {
+    motions: dict[str, Motion] = {
         'actor': ConstantVelocity((0.0, 0.0, 0.9), (0.0, 0.5, 0.0)),
         'friend': ConstantVelocity((-1.6, -0.5, 0.9), (0.0, 0.5, 0.0)),
         'car': Static((-5.0, 18.0, 0.75)),
@@ -197,7 +198,7 @@ def run(ticks: int) -> dict[str, object]:
                 'objective_gap_max': round(max(gaps), 5),
                 'objective_gap_p99': round(float(np.percentile(gaps, 99)), 5),
             })
-    return {'threads': os.environ.get('OMP_NUM_THREADS', 'unset'), 'casadi': casadi.__version__,
+    return {'threads': os.environ.get('OMP_NUM_THREADS', 'unset'), 'casadi': getattr(casadi, '__version__', 'unknown'),
             'load_average_1min': [round(load_before, 2), round(os.getloadavg()[0], 2)], 'dt_s': 0.3, 'rows': rows}
 
 

@@ -72,7 +72,7 @@ class Controller:
         if not np.all(np.isfinite(x_init)):
             msg = f'vehicle state at t={t_s!r} s is not finite: {x_init!r}'
             raise MpcError(msg)
-        t_steps = t_s + dt * np.arange(N + 1)
+        t_steps = np.asarray(t_s + dt * np.arange(N + 1), dtype=np.float64)
         seg_idx = [plan.segment_index_at(float(t)) for t in t_steps]
         window = self._window_of[seg_idx[0]]
         problem, path = self._problems[window], self._paths[window]
@@ -86,7 +86,7 @@ class Controller:
         X0, U0 = self._initial_guess(t_s, x_init)
         out = path.solve(pack(X0, U0), params, x_init)
         w = out.w
-        ok = out.status in (SolveStatus.SUCCESS, SolveStatus.MAX_ITERATIONS) and np.all(np.isfinite(w))
+        ok = bool(out.status in (SolveStatus.SUCCESS, SolveStatus.MAX_ITERATIONS) and np.all(np.isfinite(w)))
         if ok:
             g = np.asarray(problem.constraints(w, params), float).ravel()
             viol = np.max(np.concatenate([problem.lbg - g, g - problem.ubg, [0.0]]))

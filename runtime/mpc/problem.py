@@ -188,7 +188,7 @@ class Problem:
 
 
 def _segment_env(seg: Segment, t: Any, distance: Any) -> sexpr.Env:
-    progress = ca.fmin(ca.fmax((t - seg.t0_s) / seg.duration_s, 0.0), 1.0)
+    progress = ca.fmin(ca.fmax((t - seg.t0_s) / max(seg.duration_s, 1e-9), 0.0), 1.0)
     variables = {'t': t, 'seq_t': t - seg.t0_s, 'duration': seg.duration_s, 'progress': progress}
     return sexpr.Env(variables, distance, backend=ca)
 
@@ -366,7 +366,8 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
                 Rwc = ca.reshape(x[dyn.R], 3, 3)
                 boxes = []
                 for o in occ:
-                    c = tp[targets[o.target_index].name] if o.target_index is not None else ca.DM(o.center_world)
+                    c = tp[targets[o.target_index].name] if o.target_index is not None \
+                        else ca.DM(np.asarray(o.center_world, float))
                     u, _, z = optics.project(c, p, Rwc, K)
                     half = bx * x[dyn.FOCAL] * 0.5 * o.width_m / z
                     boxes.append((u - half, u + half))

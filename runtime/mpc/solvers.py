@@ -92,13 +92,19 @@ class SolverPath:
         sol = self._fn(x0=w0, p=params, lbx=lbw, ubx=ubw, lbg=pb.lbg, ubg=pb.ubg)
         wall = time.perf_counter() - t0
         stats = self._fn.stats()
-        message = str(stats.get('return_status', ''))
         if self.kind == 'ipopt':
+            message = str(stats.get('return_status', ''))
             status = _IPOPT_STATUS.get(message, SolveStatus.FAILED)
         else:
-            status = SolveStatus.SUCCESS if stats.get('success', False) else SolveStatus.FAILED
-            if not stats.get('success', False) and 'iter' in message.lower():
+            message = str(stats.get('unified_return_status', stats.get('return_status', '')))
+            if stats.get('success', False):
+                status = SolveStatus.SUCCESS
+            elif 'MAX_ITER' in message.upper():
                 status = SolveStatus.MAX_ITERATIONS
+            elif 'INFEASIBLE' in message.upper():
+                status = SolveStatus.INFEASIBLE
+            else:
+                status = SolveStatus.FAILED
         return SolveOutput(
             w=np.asarray(sol['x'], float).ravel(),
             lam_g=np.asarray(sol['lam_g'], float).ravel(),
