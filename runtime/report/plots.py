@@ -135,7 +135,10 @@ def plot_intrinsics(plan: Plan, ser: Series, path: Path) -> Path:
         ax.set_ylabel(label)
         lo, hi = float(np.nanmin(values)), float(np.nanmax(values))
         pad = 0.1 * max(hi - lo, 1e-6 + 0.05 * abs(hi))
-        ax.set_ylim(max(lim.min * scale, lo - pad), min(lim.max * scale, hi + pad))
+        y0, y1 = max(lim.min * scale, lo - pad), min(lim.max * scale, hi + pad)
+        if not y1 > y0:  # a fixed intrinsic (min = max): a small band around its value
+            y0, y1 = lo - 0.05 * abs(lo) - 1e-3, hi + 0.05 * abs(hi) + 1e-3
+        ax.set_ylim(y0, y1)
         _switches(ax, plan, ser)
     axes[-1].set_xlabel('t (s)')
     return _finish(fig, path)

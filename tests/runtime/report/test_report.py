@@ -58,3 +58,14 @@ def test_report_page_has_a_metrics_table_per_sequence(tmp_path):
     page = write_report(plan, ticks, tmp_path, video=False).html.read_text()
     assert page.count('<h2>Sequence ') == 2
     assert 'actor.nose' in page and 'DoF far limit' in page
+
+
+def test_report_plots_a_fixed_aperture_without_warnings(tmp_path):
+    import warnings
+
+    plan, ticks = _flight()
+    cam = replace(plan.camera, aperture_fnum=replace(plan.camera.aperture_fnum, min=4.0, max=4.0, rate_max=0.0))
+    with warnings.catch_warnings():
+        warnings.simplefilter('error')
+        paths = write_report(replace(plan, camera=cam), ticks, tmp_path, video=False)
+    assert (tmp_path / 'intrinsics.png') in paths.plots
