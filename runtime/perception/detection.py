@@ -119,14 +119,18 @@ class SimColorDetector:
     def mask(self, frame: CameraFrame, cls: str) -> NDArray[np.uint8]:
         """Binary mask (0/255) of the pixels painted in ``cls``'s colour."""
         hue, sat, val = _hsv(frame.rgb)
-        return self._mask(hue, sat, val, cls)
+        return self._mask(hue, sat, val, cls, frame.depth_m)
 
     def _mask(self, hue: NDArray[np.float32], sat: NDArray[np.float32], val: NDArray[np.float32],
-              cls: str) -> NDArray[np.uint8]:
+              cls: str, depth_m: NDArray[np.float32] | None = None) -> NDArray[np.uint8]:
         s = self.settings
         h0, s0, _ = _class_hsv(cls)
         if s0 < s.neutral_saturation:
             m = (sat <= s.neutral_saturation_max) & (val >= s.neutral_value_min_fraction)
+            if depth_m is not None:
+                # A white target against a pale or over-exposed sky differs from it only in
+                # depth: the sky has none.
+                m &= depth_m > 0.0
         else:
             dh = np.abs(hue - h0)
             dh = np.minimum(dh, 360.0 - dh)
@@ -135,16 +139,23 @@ class SimColorDetector:
         out = cv2.morphologyEx(out, cv2.MORPH_OPEN, self._kernel)
         return cv2.morphologyEx(out, cv2.MORPH_CLOSE, self._kernel, iterations=2)
 
-    def _size_ok(self, frame: CameraFrame, cls: str, box: tuple[int, int, int, int]) -> bool:
-        """True when the blob's size matches a target of ``cls`` at the blob's depth."""
+    @staticmethod
+    def _blob_depth_m(frame: CameraFrame, box: tuple[int, int, int, int]) -> float | None:
+        """Near depth (10th percentile of the valid readings, m) inside a blob's box."""
         if frame.depth_m is None:
-            return True
+            return None
         x, y, w, h = box
         patch = frame.depth_m[y:y + h, x:x + w]
         good = patch[np.isfinite(patch) & (patch > 0.0)]
-        if good.size == 0:
+        return float(np.percentile(good, 10.0)) if good.size else None
+
+    def _size_ok(self, frame: CameraFrame, cls: str, box: tuple[int, int, int, int], rho: float | None) -> bool:
+        """True when the blob's size matches a target of ``cls`` at the blob's depth ``rho`` (m)."""
+        if frame.depth_m is None:
+            return True
+        if rho is None:
             return False
-        rho = float(np.percentile(good, 10.0))
+        x, y, w, h = box
         fx, fy = float(frame.K[0, 0]), float(frame.K[1, 1])
         H, W = frame.rgb.shape[:2]
         r = self.settings.size_ratio_max
@@ -158,18 +169,49 @@ class SimColorDetector:
                 return True
         return False
 
+    def _merge(self, frame: CameraFrame, cls: str, blobs: list[tuple[int, int, int, int, int]]
+               ) -> list[tuple[int, int, int, int, int, float | None]]:
+        """Blobs of one class joined when they are close in the image and in depth.
+
+        Defocus blur washes out thin joints (the neck of a fin, a bright wing root) and splits
+        one target into several blobs; two blobs closer than a third of the target's smaller
+        size, at depths within its larger size, are parts of one target.
+        """
+        items = [(x, y, x + w, y + h, a, self._blob_depth_m(frame, (x, y, w, h))) for x, y, w, h, a in blobs]
+        if frame.depth_m is None:
+            return [(x0, y0, x1 - x0, y1 - y0, a, rho) for x0, y0, x1, y1, a, rho in items]
+        small = min(min(hw) for hw in self._sizes[cls])
+        large = max(max(hw) for hw in self._sizes[cls])
+        fx = float(frame.K[0, 0])
+        merged = True
+        while merged and len(items) > 1:
+            merged = False
+            for i in range(len(items)):
+                for j in range(i + 1, len(items)):
+                    a, b = items[i], items[j]
+                    if a[5] is None or b[5] is None or abs(a[5] - b[5]) > large:
+                        continue
+                    gap = max(a[0] - b[2], b[0] - a[2], a[1] - b[3], b[1] - a[3], 0)
+                    if gap <= fx * small / min(a[5], b[5]) / 3.0:
+                        items[i] = (min(a[0], b[0]), min(a[1], b[1]), max(a[2], b[2]), max(a[3], b[3]),
+                                    a[4] + b[4], min(a[5], b[5]))
+                        del items[j]
+                        merged = True
+                        break
+                if merged:
+                    break
+        return [(x0, y0, x1 - x0, y1 - y0, a, rho) for x0, y0, x1, y1, a, rho in items]
+
     def detect(self, frame: CameraFrame) -> list[Detection]:
-        """Boxes of every blob of a scripted class's colour with a plausible size."""
+        """Boxes of every blob (or group of nearby blobs) of a scripted class's colour with a plausible size."""
         hue, sat, val = _hsv(frame.rgb)
         out: list[Detection] = []
         for cls in self.classes:
-            mask = self._mask(hue, sat, val, cls)
+            mask = self._mask(hue, sat, val, cls, frame.depth_m)
             n, _, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
-            for k in range(1, n):
-                x, y, w, h, area = (int(v) for v in stats[k])
-                if area < self.settings.min_area_px:
-                    continue
-                if not self._size_ok(frame, cls, (x, y, w, h)):
+            blobs = [tuple(int(v) for v in stats[k]) for k in range(1, n) if stats[k][4] >= self.settings.min_area_px]
+            for x, y, w, h, area, rho in self._merge(frame, cls, blobs):  # type: ignore[arg-type]
+                if not self._size_ok(frame, cls, (x, y, w, h), rho):
                     continue
                 fill = area / float(w * h)
                 out.append(Detection(cls, min(1.0, 0.5 + 0.5 * fill), float(x), float(y), float(x + w),
