@@ -60,14 +60,20 @@ def header(stamp_ns: int, frame_id: str = '') -> Any:
 
 
 def quaternion(R: Array) -> Any:
-    """geometry_msgs/Quaternion of a rotation matrix."""
-    x, y, z, w = Rotation.from_matrix(np.asarray(R, dtype=float)).as_quat()
+    """geometry_msgs/Quaternion of a rotation matrix (all NaN for a non-finite one: a failure stays visible)."""
+    R = np.asarray(R, dtype=float)
+    if not np.all(np.isfinite(R)):
+        nan = math.nan
+        return _t()['geometry_msgs/msg/Quaternion'](x=nan, y=nan, z=nan, w=nan)
+    x, y, z, w = Rotation.from_matrix(R).as_quat()
     return _t()['geometry_msgs/msg/Quaternion'](x=float(x), y=float(y), z=float(z), w=float(w))
 
 
 def rotation(q: Any) -> Array:
-    """Rotation matrix of a geometry_msgs/Quaternion (identity for an all-zero quaternion)."""
+    """Rotation matrix of a geometry_msgs/Quaternion (identity for all zeros, NaN for a non-finite one)."""
     xyzw = np.array([q.x, q.y, q.z, q.w], dtype=float)
+    if not np.all(np.isfinite(xyzw)):
+        return np.full((3, 3), np.nan)
     if not np.any(xyzw):
         return np.eye(3)
     return Rotation.from_quat(xyzw).as_matrix()

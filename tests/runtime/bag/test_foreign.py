@@ -202,3 +202,11 @@ def test_camera_without_a_tf_mount_is_taken_along_the_body_axis(mavros_bag: Path
     flight = read_flight(mavros_bag, TopicMap.parse(['preset=mavros-realsense']), dt_s=0.3)
     assert (f'{mavros_bag}: no tf from base_link to camera_color_optical_frame of /camera/color/image_raw: '
             'camera taken along the body x axis (camera_pitch_deg)') in flight.problems
+
+
+def test_bag_info_of_a_foreign_ros1_bag(mavros_bag: Path) -> None:
+    from runtime.bag import bag_info
+
+    lines = bag_info(mavros_bag).splitlines()
+    assert 'format:   ROS 1' in lines and 'script:   (none stored)' in lines
+    assert ['/mavros/local_position/odom', '180', 'nav_msgs/msg/Odometry'] in [line.split() for line in lines]

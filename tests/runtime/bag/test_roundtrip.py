@@ -95,3 +95,16 @@ def test_lost_tracks_come_back(read_back: list[Tick]) -> None:
 def test_frames_of_one_camera_can_be_read_alone(recorded: Path) -> None:
     tick = read_flight(recorded, frames=['cine']).ticks[0]
     assert tick.cine_frame is not None and tick.perception_frame is None
+
+
+def test_a_non_finite_vehicle_state_is_recorded_as_nan(tmp_path: Path, plan: Plan,
+                                                        flight_ticks: list[Tick]) -> None:
+    from dataclasses import replace
+
+    from tests.runtime.bag.conftest import record
+
+    bad = replace(flight_ticks[0], vehicle=replace(flight_ticks[0].vehicle, p_world=np.full(3, np.nan),
+                                                   R_wc=np.full((3, 3), np.nan)), cine_frame=None)
+    back = read_flight(record(tmp_path / 'nan', plan, [bad, flight_ticks[1]])).ticks
+    assert np.isnan(back[0].vehicle.p_world).all() and np.isnan(back[0].vehicle.R_wc).all()
+    assert _close(back[1].vehicle.p_world, flight_ticks[1].vehicle.p_world)
