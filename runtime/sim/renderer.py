@@ -42,6 +42,10 @@ SKY_ZENITH_RGB = np.array([80.0, 130.0, 205.0])
 #: Direction toward the sun (world), for shading box faces.
 SUN_WORLD = np.array([0.45, 0.3, 0.84]) / np.linalg.norm([0.45, 0.3, 0.84])
 
+#: Objects whose lowest point is higher than this (m) cast no contact shadow; how dark it is.
+SHADOW_MAX_HEIGHT_M = 0.5
+SHADOW_DARKNESS = 0.45
+
 GROUND_BASE_RGB = {
     'grass': (78, 128, 52),
     'forest': (44, 82, 38),
@@ -183,9 +187,47 @@ class Renderer:
         c = vehicle.p_world
         R_ow = optics.BODY_TO_OPTICAL @ vehicle.R_wc.T  # world → optical
         rgb, depth = self._background(K, R_ow, c, W, H)
-        for parts, pts_world, R_wo in self._visible_objects(targets, c, R_ow):
+        objects = self._visible_objects(targets, c, R_ow)
+        if c[2] > 0.0:
+            for _, pts_world, _ in objects:
+                self._draw_shadow(rgb, pts_world, K, R_ow, c)
+        for parts, pts_world, R_wo in objects:
             self._draw_object(rgb, depth, parts, pts_world, R_wo, K, R_ow, c)
         return rgb, depth
+
+    @staticmethod
+    def _draw_shadow(rgb: NDArray[np.uint8], pts_world: Array, K: Array, R_ow: Array, c: Array) -> None:
+        """A soft contact shadow on the ground under an object standing on it (not under flying ones)."""
+        flat = pts_world.reshape(-1, 3)
+        if flat[:, 2].min() > SHADOW_MAX_HEIGHT_M:
+            return
+        centre = flat.mean(axis=0)
+        spread = flat[:, :2] - centre[:2]
+        radius = max(0.2, float(np.linalg.norm(spread, axis=1).max()))
+        ang = np.linspace(0.0, 2.0 * np.pi, 20, endpoint=False)
+        # Stretched away from the sun, as a low sun would cast it.
+        sun_xy = SUN_WORLD[:2] / max(1e-9, float(np.linalg.norm(SUN_WORLD[:2])))
+        ring = np.stack([np.cos(ang), np.sin(ang)], axis=1) * radius
+        ring -= sun_xy * radius * 0.4
+        ground = np.column_stack([centre[0] + ring[:, 0], centre[1] + ring[:, 1], np.zeros(len(ang))])
+        q = (ground - c) @ R_ow.T
+        if q[:, 2].min() < NEAR_PLANE_M:
+            return
+        uv = q[:, :2] / q[:, 2:3] * np.array([K[0, 0], K[1, 1]]) + K[:2, 2]
+        H, W = rgb.shape[:2]
+        sigma = max(1.0, 0.15 * float(uv[:, 1].max() - uv[:, 1].min()))
+        pad = int(3.0 * sigma) + 2  # room for the soft edge to fade out inside the region
+        u0, v0 = max(0, int(uv[:, 0].min()) - pad), max(0, int(uv[:, 1].min()) - pad)
+        u1, v1 = min(W, int(uv[:, 0].max()) + pad + 1), min(H, int(uv[:, 1].max()) + pad + 1)
+        if u1 <= u0 or v1 <= v0:
+            return
+        mask = np.zeros((v1 - v0, u1 - u0), np.float32)
+        poly = np.round((uv - [u0, v0]) * 16.0).astype(np.int32)
+        cv2.fillConvexPoly(mask, cv2.convexHull(poly), 1.0, lineType=cv2.LINE_AA, shift=4)
+        mask = cv2.GaussianBlur(mask, (0, 0), sigma)
+        roi = rgb[v0:v1, u0:u1]
+        shade = 1.0 - SHADOW_DARKNESS * mask[..., None]
+        roi[:] = (roi.astype(np.float32) * shade).astype(np.uint8)
 
     def _background(self, K: Array, R_ow: Array, c: Array, W: int, H: int
                     ) -> tuple[NDArray[np.uint8], NDArray[np.float32]]:
@@ -228,7 +270,11 @@ class Renderer:
         # (no aliasing far away, and small textures are fast to sample).
         texel_depth_m = K[0, 0] * TEXEL_M
         top = len(self._mips) - 1
-        level = np.clip(np.floor(np.log2(np.maximum(depth_rows, 1e-9) / texel_depth_m) + 0.5), 0, top).astype(np.uint8)
+        # A pixel's footprint is depth/f across and depth/(f sin θ) along the view at grazing angle θ:
+        # take their geometric mean (θ of each row's central ray).
+        sin_graze = np.maximum(np.abs(rays[2]) / np.linalg.norm(rays, axis=0), 1e-3)[:, None]
+        footprint = np.maximum(depth_rows, 1e-9) / (texel_depth_m * np.sqrt(sin_graze))
+        level = np.clip(np.floor(np.log2(footprint) + 0.5), 0, top).astype(np.uint8)
         row_lo, row_hi = level.min(axis=1), level.max(axis=1)
         if no_roll:
             row_lo = np.where(depth_rows[:, 0] > 0.0, row_lo, 255)  # sky rows belong to no band

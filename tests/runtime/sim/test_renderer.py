@@ -210,3 +210,17 @@ def test_disk_kernel_is_a_normalised_disk_of_its_diameter():
     assert k.shape == (11, 11)
     assert k.sum() == pytest.approx(1.0)
     assert k[5, 5] == k.max() and k[0, 0] == 0.0
+
+
+def test_a_standing_target_casts_a_contact_shadow_and_a_flying_one_does_not():
+    def ground_patch(z_centre: float) -> float:
+        sim = Simulator(scene_plan([(target('box', 'box', 1.0, 1.0), Static((0.0, 0.0, z_centre)))], ground='floor'))
+        look(sim, (0.0, -10.0, 3.0), pitch_rad=0.3, A=22.0)
+        frame = sim.render_cine()
+        # A patch of floor 0.15 m left of the box's base, inside the shadow's reach.
+        u, v, _ = optics.project(np.array([-0.65, 0.0, 0.0]), frame.p_world, frame.R_wc, frame.K)
+        return float(frame.rgb[int(v) - 3:int(v) + 3, int(u) - 3:int(u) + 3].mean())
+
+    standing, flying, far_above = ground_patch(0.5), ground_patch(20.0), ground_patch(40.0)
+    assert standing < 0.9 * flying
+    assert flying == pytest.approx(far_above)
