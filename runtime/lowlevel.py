@@ -224,6 +224,10 @@ class LowLevel:
     def replan(self, t_s: float, res: PlannedStates) -> None:
         """Start new trajectories at ``t_s`` from the current setpoint toward the planned state one ΔT ahead."""
         times = np.asarray(res.t_s, dtype=float)
+        for name in ('t_s', 'p_world', 'v_world', 'R_wc', 'focal_length_m', 'focus_distance_m', 'aperture_fnum'):
+            if not np.all(np.isfinite(np.asarray(getattr(res, name), dtype=float))):
+                msg = f'plan at t = {t_s:.3f} s has non-finite {name}; hold instead of replanning'
+                raise LowLevelError(msg)
         future = np.nonzero(times > t_s + 1e-6)[0]
         if future.size == 0:
             msg = f'plan ends at t = {times[-1]:.3f} s, before the replan time {t_s:.3f} s'

@@ -243,3 +243,14 @@ def test_replan_rejects_a_plan_that_is_already_over():
 def test_a_nonpositive_rate_is_rejected():
     with pytest.raises(LowLevelError, match='rate_hz 0.0 must be > 0'):
         LowLevel(cowboy_shot_plan(), rate_hz=0.0)
+
+
+def test_replan_rejects_a_plan_with_non_finite_numbers_and_keeps_the_old_one():
+    ll = LowLevel(cowboy_shot_plan())
+    ll.replan(0.0, smooth_reference_plan(0.0))
+    before = ll.axis_state(0.2)
+    bad = smooth_reference_plan(0.1)
+    bad.focal_length_m[2] = float('nan')
+    with pytest.raises(LowLevelError, match='non-finite focal_length_m'):
+        ll.replan(0.1, bad)
+    assert np.array_equal(ll.axis_state(0.2), before)
