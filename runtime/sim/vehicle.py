@@ -21,7 +21,7 @@ from runtime.state import Array, VehicleState, camera_rotation
 from shotlang.plan import Plan
 
 #: Internal integration step (s): every ``step`` is split into substeps no longer than this.
-SUBSTEP_S = 0.005
+SUBSTEP_S = 0.01
 #: The drone stays at least this high above the ground plane (m).
 GROUND_CLEARANCE_M = 0.05
 

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from runtime.lowlevel import AXES, LowLevel, LowLevelError, Setpoint, axis_limits, yaw_pitch_from_R_wc
 from runtime.state import camera_rotation
@@ -254,3 +256,20 @@ def test_replan_rejects_a_plan_with_non_finite_numbers_and_keeps_the_old_one():
     with pytest.raises(LowLevelError, match='non-finite focal_length_m'):
         ll.replan(0.1, bad)
     assert np.array_equal(ll.axis_state(0.2), before)
+
+
+@settings(max_examples=12, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1), offset_s=st.floats(0.0, 0.29))
+def test_any_random_replanning_stream_respects_every_limit(seed, offset_s):
+    ll = LowLevel(cowboy_shot_plan())
+    rng = np.random.default_rng(seed)
+    states = []
+    for i in range(25):
+        t = i * DT + offset_s  # replans off the sample grid too
+        ll.replan(t, random_plan(rng, t, ll.state(t)))
+        states += [ll.axis_state(t + k * 0.02) for k in range(15)]
+    s = np.array(states)  # (n, 8, 3): position, velocity, acceleration of each axis
+    for axis, lim in enumerate(ll.limits):
+        assert np.abs(s[:, axis, 1]).max() <= lim.velocity * (1 + 1e-9) + 1e-12, AXES[axis]
+        assert np.abs(s[:, axis, 2]).max() <= lim.acceleration * (1 + 1e-9) + 1e-12, AXES[axis]
+        assert np.abs(np.diff(s[:, axis, 2])).max() / 0.02 <= lim.jerk * (1 + 1e-6) + 1e-9, AXES[axis]
