@@ -213,7 +213,7 @@ def _open(path: Path, problems: list[str]) -> tuple[AnyReader, Path, Recovered |
         if not path.exists():
             msg = f'{path}: no such bag'
             raise BagError(msg) from None
-        first_error = str(err)
+        first_error = 'metadata.yaml missing' if path.is_dir() else str(err)
     except (AnyReaderError, Reader1Error, Reader2Error, TypesysError, ValueError, KeyError, OSError) as err:
         first_error = str(err)
     if path.suffix == '.bag' and path.is_file():

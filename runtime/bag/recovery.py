@@ -7,12 +7,13 @@ sqlite3 bag without metadata.yaml is copied the same way from its database.
 
 from __future__ import annotations
 
+import mmap
 import shutil
 from dataclasses import dataclass
-from io import BytesIO
 from pathlib import Path
+from typing import Any
 
-from rosbags.interfaces import Qos
+from rosbags.interfaces import Connection, Qos
 from rosbags.rosbag2 import Reader, ReaderError, StoragePlugin, Writer, WriterError
 from rosbags.rosbag2.storage_mcap import decompress, get_qos
 from rosbags.typesys import Stores, TypesysError, get_types_from_msg, get_typestore
@@ -37,114 +38,124 @@ class Recovered:
     last_stamp_ns: int
 
 
-@dataclass
-class _Scan:
-    schemas: dict[int, tuple[str, str, str]]
-    channels: dict[int, tuple[int, str, bytes]]
-    messages: list[tuple[int, int, bytes]]
-    good_end: int
-    reason: str
+class _Salvage:
+    """Streams what a damaged MCAP holds into a new bag: channels as they appear, then their messages."""
+
+    def __init__(self, writer: Writer) -> None:
+        self.writer = writer
+        self.schemas: dict[int, tuple[str, str]] = {}
+        self.conns: dict[int, Connection] = {}
+        self.messages = 0
+        self.last_stamp_ns = 0
+        #: File offset up to which every record was complete.
+        self.good_end = 0
+
+    def schema(self, sid: int, name: str, text: str) -> None:
+        self.schemas[sid] = (name, text)
+
+    def channel(self, cid: int, sid: int, topic: str, meta: bytes) -> None:
+        if cid in self.conns or sid not in self.schemas:
+            return
+        name, text = self.schemas[sid]
+        store = get_typestore(Stores.EMPTY)
+        store.register(get_types_from_msg(text, name))
+        qos: list[Qos] = get_qos(meta)
+        self.conns[cid] = self.writer.add_connection(topic, name, msgdef=text, rihs01=store.hash_rihs01(name),
+                                                     offered_qos_profiles=qos)
+
+    def message(self, cid: int, stamp_ns: int, payload: bytes) -> None:
+        if cid in self.conns:
+            # The indexed MCAP orders messages per chunk, so writing them in file order is enough.
+            self.writer.write(self.conns[cid], stamp_ns, payload)
+            self.messages += 1
+            self.last_stamp_ns = max(self.last_stamp_ns, stamp_ns)
 
 
-def _u16(b: bytes, o: int) -> int:
+def _u16(b: Any, o: int) -> int:
     return int.from_bytes(b[o:o + 2], 'little')
 
 
-def _u32(b: bytes, o: int) -> int:
+def _u32(b: Any, o: int) -> int:
     return int.from_bytes(b[o:o + 4], 'little')
 
 
-def _u64(b: bytes, o: int) -> int:
+def _u64(b: Any, o: int) -> int:
     return int.from_bytes(b[o:o + 8], 'little')
 
 
-def _string(b: bytes, o: int) -> tuple[str, int]:
+def _string(b: Any, o: int, end: int) -> tuple[str, int]:
     n = _u32(b, o)
-    if o + 4 + n > len(b):
+    if o + 4 + n > end:
         msg = 'string runs past its record'
         raise ValueError(msg)
-    return b[o + 4:o + 4 + n].decode(), o + 4 + n
+    return bytes(b[o + 4:o + 4 + n]).decode(), o + 4 + n
 
 
-def _records(data: bytes, scan: _Scan, base: int | None) -> None:
-    """Parse the records in ``data``; ``base`` is their file offset (None inside a chunk)."""
-    pos = 0
-    while pos < len(data):
-        if pos + 9 > len(data):
-            msg = f'truncated record at byte {pos + (base or 0)}'
+def _records(data: Any, out: _Salvage, start: int, top: bool) -> None:
+    """Parse the records of ``data`` (the file, or a decompressed chunk) from ``start``."""
+    pos, size = start, len(data)
+    while pos < size:
+        if pos + 9 > size:
+            msg = f'truncated record at byte {pos}'
             raise ValueError(msg)
-        op, size = data[pos], _u64(data, pos + 1)
-        body_start = pos + 9
-        if body_start + size > len(data):
-            msg = f'truncated record at byte {pos + (base or 0)}'
+        op, length = data[pos], _u64(data, pos + 1)
+        body, end = pos + 9, pos + 9 + length
+        if end > size:
+            msg = f'truncated record at byte {pos}'
             raise ValueError(msg)
-        body = data[body_start:body_start + size]
         if op == 0x03:
-            sid = _u16(body, 0)
-            name, o = _string(body, 2)
-            enc, o = _string(body, o)
-            text, _ = _string(body, o)
-            scan.schemas[sid] = (name, enc, text)
+            name, o = _string(data, body + 2, end)
+            _encoding, o = _string(data, o, end)
+            text, _ = _string(data, o, end)
+            out.schema(_u16(data, body), name, text)
         elif op == 0x04:
-            cid, sid = _u16(body, 0), _u16(body, 2)
-            topic, o = _string(body, 4)
-            _enc, o = _string(body, o)
-            meta_len = _u32(body, o)
-            scan.channels[cid] = (sid, topic, body[o + 4:o + 4 + meta_len])
+            topic, o = _string(data, body + 4, end)
+            _encoding, o = _string(data, o, end)
+            meta_len = _u32(data, o)
+            out.channel(_u16(data, body), _u16(data, body + 2), topic, bytes(data[o + 4:o + 4 + meta_len]))
         elif op == 0x05:
-            scan.messages.append((_u16(body, 0), _u64(body, 6), body[22:]))
-        elif op == 0x06 and base is not None:
-            uncompressed_size, crc = _u64(body, 16), _u32(body, 24)
-            compression, o = _string(body, 28)
-            compressed_size = _u64(body, o)
-            raw = decompress(body[o + 8:o + 8 + compressed_size], compression, uncompressed_size, crc)
-            inner = _Scan(dict(scan.schemas), dict(scan.channels), [], 0, '')
-            _records(raw, inner, None)
-            scan.schemas, scan.channels = inner.schemas, inner.channels
-            scan.messages.extend(inner.messages)
-        elif op in (0x0F, 0x02) and base is not None:  # data end / footer: everything before is data
-            scan.good_end = base + pos
+            out.message(_u16(data, body), _u64(data, body + 6), bytes(data[body + 22:end]))
+        elif op == 0x06 and top:
+            uncompressed_size, crc = _u64(data, body + 16), _u32(data, body + 24)
+            compression, o = _string(data, body + 28, end)
+            compressed_size = _u64(data, o)
+            raw = decompress(bytes(data[o + 8:o + 8 + compressed_size]), compression, uncompressed_size, crc)
+            _records(raw, out, 0, top=False)
+        elif op in (0x0F, 0x02) and top:  # data end / footer: everything before is data
+            out.good_end = pos
             return
-        pos = body_start + size
-        if base is not None:
-            scan.good_end = base + pos
+        pos = end
+        if top:
+            out.good_end = pos
 
 
-def _scan_mcap(path: Path) -> tuple[_Scan, int]:
-    data = path.read_bytes()
-    scan = _Scan({}, {}, [], 0, '')
-    if data[:8] != _MAGIC:
-        msg = f'{path}: not an MCAP file (bad magic)'
-        raise BagError(msg)
-    try:
-        _records(data[8:], scan, 8)
-    except (ValueError, IndexError, UnicodeDecodeError, ReaderError) as err:
-        scan.reason = str(err)
-    return scan, len(data)
-
-
-def _write(out: Path, scan: _Scan) -> int:
-    writer = Writer(out, version=Writer.VERSION_LATEST, storage_plugin=StoragePlugin.MCAP)
-    writer.open()
-    conns = {}
-    try:
-        for cid, (sid, topic, meta) in sorted(scan.channels.items()):
-            if sid not in scan.schemas:
-                continue
-            name, _encoding, text = scan.schemas[sid]
-            store = get_typestore(Stores.EMPTY)
-            store.register(get_types_from_msg(text, name))
-            qos: list[Qos] = get_qos(meta)
-            conns[cid] = writer.add_connection(topic, name, msgdef=text, rihs01=store.hash_rihs01(name),
-                                               offered_qos_profiles=qos)
-        written = 0
-        for cid, stamp_ns, payload in sorted(scan.messages, key=lambda x: x[1]):
-            if cid in conns:
-                writer.write(conns[cid], stamp_ns, payload)
-                written += 1
-    finally:
+def _salvage_mcap(storage: Path, dst: Path) -> Recovered:
+    with storage.open('rb') as f:
+        total = storage.stat().st_size
+        if total < 8 or f.read(8) != _MAGIC:
+            msg = f'{storage}: not an MCAP file (bad magic)'
+            raise BagError(msg)
+        writer = Writer(dst, version=Writer.VERSION_LATEST, storage_plugin=StoragePlugin.MCAP)
+        writer.open()
+        out = _Salvage(writer)
+        reason = ''
+        try:
+            with mmap.mmap(f.fileno(), 0, access=mmap.ACCESS_READ) as data:
+                try:
+                    _records(data, out, 8, top=True)
+                except (ValueError, IndexError, UnicodeDecodeError, ReaderError) as err:
+                    reason = str(err)
+        except (WriterError, TypesysError) as err:
+            writer.close()
+            shutil.rmtree(dst, ignore_errors=True)
+            msg = f'{storage}: recovery failed: {err}'
+            raise BagError(msg) from None
         writer.close()
-    return written
+    if not out.conns:
+        shutil.rmtree(dst, ignore_errors=True)
+        msg = f'{storage}: nothing recoverable ({reason or "no channels"})'
+        raise BagError(msg)
+    return Recovered(dst, out.messages, total, total - out.good_end, reason, out.last_stamp_ns)
 
 
 def recover(path: str | Path, out: str | Path | None = None) -> Recovered:
@@ -161,18 +172,7 @@ def recover(path: str | Path, out: str | Path | None = None) -> Recovered:
     storage = files[0]
     if storage.suffix == '.db3':
         return _recover_sqlite(storage, dst)
-    scan, total = _scan_mcap(storage)
-    if not scan.channels:
-        msg = f'{storage}: nothing recoverable ({scan.reason or "no channels"})'
-        raise BagError(msg)
-    try:
-        written = _write(dst, scan)
-    except (WriterError, TypesysError) as err:
-        shutil.rmtree(dst, ignore_errors=True)
-        msg = f'{storage}: recovery failed: {err}'
-        raise BagError(msg) from None
-    last = max((s for _, s, _ in scan.messages), default=0)
-    return Recovered(dst, written, total, total - scan.good_end, scan.reason, last)
+    return _salvage_mcap(storage, dst)
 
 
 def _recover_sqlite(storage: Path, dst: Path) -> Recovered:
