@@ -133,3 +133,45 @@ def test_ramped_goal_is_checked_over_the_whole_sequence() -> None:
 def test_e3_focus_goals_are_not_flagged() -> None:
     _, diags = shotlang.load_and_check(Path('examples/e3_dolly_zoom.yaml'))
     assert 'E303' not in [d.code for d in diags]
+
+
+def test_free_distance_to_a_static_target_is_checked_over_the_geofence() -> None:
+    # E3 with a lens fixed at f/2.8.  At 70 % of the dolly zoom f = 35 + 0.7 · 415 = 325.5 mm, near = d − 3 m,
+    # far = d + 40 m.  The farthest the geofence allows is the corner (100, 100, 40) m: d = 146.7 m, so
+    # near 143.7 m, far 186.7 m: F = 2 · 143.7 · 186.7/330.4 = 162.4 m, h = 2 (F − f)/(F (1/143.7 − 1/186.7))
+    # = 1245 m, A = f²/(h c) = 0.10595/(1245 · 3e-5) = 2.84 > 2.8; closer, A must be larger still.
+    text = Path('examples/e3_dolly_zoom.yaml').read_text().replace(
+        'aperture: {range: [f/1.2, f/22], rate: 3/s, initial: f/4}', 'aperture: {fixed: f/2.8}')
+    diags = shotlang.check(shotlang.loads(text))
+    (diag,) = [d for d in diags if d.code == 'E303']
+    assert 'distance(actor) 2 m-146.7 m' in diag.message
+    assert 'at 325.5 mm near 143.7 m and far 186.7 m need focus 162.4 m and f/2.83' in diag.message
+
+
+def test_no_fixed_aperture_can_film_the_e3_dolly_zoom() -> None:
+    # At the start (f = 35 mm, near d − 3 m, far d + 5 m) focus >= 4 m needs d >= 5.5 m, where A = 6.28 at most;
+    # at the end the geofence caps A at 6.77 from below (see above), so no single f-number serves both.
+    text = Path('examples/e3_dolly_zoom.yaml').read_text()
+    for fixed in ('f/2.8', 'f/4', 'f/5.6', 'f/8', 'f/11'):
+        lens = text.replace('aperture: {range: [f/1.2, f/22], rate: 3/s, initial: f/4}', f'aperture: {{fixed: {fixed}}}')
+        assert 'E303' in [d.code for d in shotlang.check(shotlang.loads(lens))], fixed
+
+
+FREE = SCRIPT.replace('distance: 8m', 'distance: free').replace(
+    'sequences:', 'scene:\n  motion:\n    actor: {static: [0m, 0m, 0.9m]}\nsequences:')
+
+
+def test_both_limits_met_at_one_free_distance_are_not_reported() -> None:
+    # 50 mm, f/8: near d − 3 m, far d + 5 m.  d = 6 m: F = 2·3·11/14 = 4.714 m, h = 9.328/(4.714 · 0.2424) = 8.16 m,
+    # A = 0.0025/(8.16 · 3e-5) = 10.2;  d = 8 m: F = 7.222 m, h = 16.14 m, A = 5.16.  So f/8 is met between 6 and 8 m.
+    text = FREE.replace('<FOCUS>', 'near: distance(actor) - 3m, far: distance(actor) + 5m')
+    assert shotlang.check(shotlang.loads(text)) == []
+
+
+def test_both_limits_beyond_a_large_safety_distance_are_reported() -> None:
+    # With d_min = 9 m the drone cannot come close enough: A(9 m) < A(8 m) = 5.16 < 8.
+    text = FREE.replace('<FOCUS>', 'near: distance(actor) - 3m, far: distance(actor) + 5m').replace(
+        'start: {position: [0m, -10m, 2m]}', 'start: {position: [0m, -10m, 2m]}\n  safety_distance: 9m')
+    (diag,) = shotlang.check(shotlang.loads(text))
+    assert diag.code == 'E303'
+    assert 'distance(actor) 9 m-' in diag.message

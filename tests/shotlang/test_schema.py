@@ -53,7 +53,9 @@ def test_bare_number_for_a_duration_asks_for_seconds() -> None:
 
 
 def test_fixed_aperture_is_accepted() -> None:
-    text = E3.replace('aperture: {range: [f/1.2, f/22], rate: 3/s, initial: f/4}', 'aperture: {fixed: f/2.8}')
+    from shotlang.rules import BASE_SCRIPT
+
+    text = BASE_SCRIPT.replace('aperture: {range: [f/1.2, f/22], rate: 3/s, initial: f/4}', 'aperture: {fixed: f/2.8}')
     assert 'fixed: f/2.8' in text
     plan = shotlang.compile(shotlang.loads(text))
     assert (plan.camera.aperture_fnum.min, plan.camera.aperture_fnum.max) == (2.8, 2.8)
