@@ -92,3 +92,10 @@ def test_an_obstacle_is_drawn_with_its_depth():
     u, v, z = optics.project(np.array([0.0, 0.0, 1.0]), frame.p_world, frame.R_wc, frame.K)
     # Trunk radius 0.22 · 0.8 m: its front surface is 0.176 m nearer than the axis.
     assert frame.depth_m[int(round(v)), int(round(u))] == pytest.approx(20.0 - 0.176, abs=0.02)
+
+
+def test_depth_noise_is_reproducible_from_the_seed():
+    a, b, c = (Simulator(dolly_zoom_plan(), seed=s) for s in (4, 4, 5))
+    da, db, dc = (sim.render_perception().depth_m for sim in (a, b, c))
+    assert np.array_equal(da, db)
+    assert not np.array_equal(da, dc)
