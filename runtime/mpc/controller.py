@@ -9,7 +9,7 @@ import numpy as np
 from runtime import optics
 from runtime.mpc import dynamics as dyn
 from runtime.mpc.errors import MpcError
-from runtime.mpc.problem import Problem, bounds, build_problem, occluders, occlusion_pairs, pack, unpack
+from runtime.mpc.problem import Problem, bounds, build_problem, occluders, occlusion_pairs
 from runtime.mpc.result import COST_TERMS, MpcResult, SolveStatus
 from runtime.mpc.solvers import SOLVERS, SolverPath
 from runtime.state import TargetPrediction, VehicleState
@@ -81,25 +81,25 @@ class Controller:
             masks[k, s - window[0]] = 1.0
         target_p, target_R = self._target_params(predictions)
         occ = self._occlusion_coefficients(x_init, target_p[0], target_R[0], seg_idx)
-        params = problem.pack_params(t_steps, masks, target_p, target_R, occ)
+        params = problem.pack_params(x_init, t_steps, masks, target_p, target_R, occ)
 
         X0, U0 = self._initial_guess(t_s, x_init)
-        out = path.solve(pack(X0, U0), params, x_init)
+        out = path.solve(problem.pack_w(X0, U0), params, x_init, warm=self._prev is not None and not self._prev_fallback)
         w = out.w
         ok = bool(out.status in (SolveStatus.SUCCESS, SolveStatus.MAX_ITERATIONS) and np.all(np.isfinite(w)))
         if ok:
             g = np.asarray(problem.constraints(w, params), float).ravel()
             viol = np.max(np.concatenate([problem.lbg - g, g - problem.ubg, [0.0]]))
-            X, U = unpack(w, N)
+            X, U = problem.unpack_w(w, x_init)
             viol = max(viol, float(np.max(self._lbx - X[1:])), float(np.max(X[1:] - self._ubx)),
                        float(np.max(self._lbu - U)), float(np.max(U - self._ubu)))
             ok = bool(np.isfinite(viol) and viol <= FEASIBILITY_TOL)
         if ok:
-            X, U = unpack(w, N)
+            X, U = problem.unpack_w(w, x_init)
             fallback = False
         else:
             X, U = self._fallback_plan(t_s, x_init)
-            w = pack(X, U)
+            w = problem.pack_w(X, U)
             fallback = True
         self._prev = (t_s, X, U)
         self._prev_fallback = fallback

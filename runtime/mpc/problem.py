@@ -73,6 +73,8 @@ INPUT_WEIGHT = 1.0
 #: Unit of the focal length in J_f (the paper's weights are for mm).
 FOCAL_UNIT_M = 1e-3
 _DIST_EPS2 = 1e-6
+#: Keep x_0 among the decision variables (fixed through its bounds) rather than as a parameter.
+LIFT_INITIAL_STATE = True
 
 
 def viewpoint_rotation_tc(azimuth_rad: Any, elevation_rad: Any, lib: Any = np) -> Any:
@@ -164,19 +166,32 @@ class Problem:
     #: objective(w, p) -> the objective in paper units (without OBJECTIVE_SCALE).
     objective: ca.Function
     horizon_steps: int
+    #: x_0 is a decision variable fixed by its bounds (else a parameter, first in p).
+    lifted_initial_state: bool = True
 
     def bounds_with_initial_state(self, x_init: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(lbw, ubw) with x_0 fixed to ``x_init``."""
         lbw, ubw = self.lbw.copy(), self.ubw.copy()
-        lbw[:dyn.NX] = x_init
-        ubw[:dyn.NX] = x_init
+        if self.lifted_initial_state:
+            lbw[:dyn.NX] = x_init
+            ubw[:dyn.NX] = x_init
         return lbw, ubw
 
-    def pack_params(self, t_steps: np.ndarray, masks: np.ndarray, target_p: np.ndarray, target_R: np.ndarray,
-                    occ: np.ndarray) -> np.ndarray:
-        """Parameter vector: per step [t, masks, target p (3 each), R (9 each), occ (2 each)]."""
+    def pack_w(self, X: np.ndarray, U: np.ndarray) -> np.ndarray:
+        """Decision vector of a trajectory (X (N+1, NX), U (N, NU))."""
+        w = pack(X, U)
+        return w if self.lifted_initial_state else w[dyn.NX:]
+
+    def unpack_w(self, w: np.ndarray, x_init: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """(X, U) of a decision vector."""
+        full = w if self.lifted_initial_state else np.concatenate([x_init, w])
+        return unpack(full, self.horizon_steps)
+
+    def pack_params(self, x_init: np.ndarray, t_steps: np.ndarray, masks: np.ndarray, target_p: np.ndarray,
+                    target_R: np.ndarray, occ: np.ndarray) -> np.ndarray:
+        """Parameter vector: [x_init unless lifted], then per step [t, masks, target p, R, occ (2 per pair)]."""
         N = self.horizon_steps
-        blocks: list[np.ndarray] = []
+        blocks: list[np.ndarray] = [] if self.lifted_initial_state else [np.asarray(x_init, float)]
         for k in range(N + 1):
             blocks.append(np.array([t_steps[k]]))
             blocks.append(masks[k])
@@ -290,6 +305,7 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
     cam, drone = plan.camera, plan.drone
     bx, _ = optics.pixels_per_metre(cam)
 
+    lifted = LIFT_INITIAL_STATE
     X = [ca.SX.sym(f'x{k}', dyn.NX) for k in range(N + 1)]
     U = [ca.SX.sym(f'u{k}', dyn.NU) for k in range(N)]
     Pk = [ca.SX.sym(f'p{k}', sp.size) for k in range(N + 1)]
@@ -381,15 +397,16 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
     w_parts, lbw_parts, ubw_parts = [], [], []
     inf = np.full(dyn.NX, np.inf)
     for k in range(N + 1):
-        w_parts.append(X[k])
-        lbw_parts.append(-inf if k == 0 else lbx)
-        ubw_parts.append(inf if k == 0 else ubx)
+        if k > 0 or lifted:
+            w_parts.append(X[k])
+            lbw_parts.append(-inf if k == 0 else lbx)
+            ubw_parts.append(inf if k == 0 else ubx)
         if k < N:
             w_parts.append(U[k])
             lbw_parts.append(lbu)
             ubw_parts.append(ubu)
     w = ca.vertcat(*w_parts)
-    p_all = ca.vertcat(*Pk)
+    p_all = ca.vertcat(*Pk) if lifted else ca.vertcat(X[0], *Pk)
     nlp = {'x': w, 'p': p_all, 'f': OBJECTIVE_SCALE * objective, 'g': ca.vertcat(*g)}
     costs = ca.Function('costs', [w, p_all], [ca.vertcat(*stage_costs)])
     constraints = ca.Function('constraints', [w, p_all], [nlp['g']])
@@ -407,6 +424,7 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
         constraints=constraints,
         objective=objective_fn,
         horizon_steps=N,
+        lifted_initial_state=lifted,
     )
 
 

@@ -6,9 +6,10 @@ previous solution shifted by one step).
 
 'fast' is fatrop, an interior-point method like Ipopt whose linear algebra is a Riccati
 recursion over the stages; CasADi detects the stage structure (the variables and constraints
-are ordered stage by stage, see ``problem.py``).  Started from the shifted solution, it needs a
-small initial barrier parameter (mu_init 1e-5; Ipopt's default 0.1 throws the warm start away
-and costs ~2× the iterations).  Alternatives that were measured: ``sqpmethod`` with ``qrqp`` or
+are ordered stage by stage, see ``problem.py``).  Started from the shifted solution, both paths use a
+small initial barrier parameter and bound push (mu_init 1e-6, bound_push 1e-8: the default
+mu_init 0.1 throws the warm start away and costs about twice the iterations); a cold start (first
+tick, after a reset or a fallback) uses the defaults.  Alternatives that were measured: ``sqpmethod`` with ``qrqp`` or
 with fatrop's QP interface failed in the first QP on this problem; CasADi's JIT of the NLP
 functions makes fatrop ~2.5× faster per tick but takes ~60 s of C compilation per plan window at
 N = 20, too slow for a tool that compiles a plan and flies it.
@@ -53,11 +54,17 @@ class SolveOutput:
     wall_time_s: float
 
 
+#: Barrier settings when the initial guess is the previous solution shifted: a small barrier
+#: parameter and bound push keep the interior-point method near the warm start.
+_WARM_IPOPT = {'ipopt.mu_init': 1e-6, 'ipopt.bound_push': 1e-8, 'ipopt.bound_frac': 1e-8}
+_WARM_FATROP = {'mu_init': 1e-6, 'bound_push': 1e-8, 'bound_frac': 1e-8}
+
+
 class SolverPath:
-    """One CasADi nlpsol for one problem and one path."""
+    """The CasADi nlpsols of one problem on one path: a cold-start and a warm-start configuration."""
 
     def __init__(self, problem: Problem, solver: str, max_cpu_time_s: float) -> None:
-        """Create the nlpsol (no graph is built after this)."""
+        """Create the nlpsols (no graph is built after this)."""
         if solver not in SOLVERS:
             msg = f'unknown solver {solver!r}, expected one of {SOLVERS!r}'
             raise MpcError(msg)
@@ -74,24 +81,24 @@ class SolverPath:
                 'ipopt.acceptable_tol': 1e-4,
                 'ipopt.acceptable_iter': 5,
             }
-            self._fn = ca.nlpsol('mpc_ipopt', 'ipopt', problem.nlp, opts)
+            self._cold = ca.nlpsol('mpc_ipopt', 'ipopt', problem.nlp, opts)
+            self._warm = ca.nlpsol('mpc_ipopt_warm', 'ipopt', problem.nlp, {**opts, **_WARM_IPOPT})
         else:
-            opts = {
-                'print_time': False,
-                'structure_detection': 'auto',
-                'equality': problem.equality,
-                'fatrop': {'print_level': 0, 'max_iter': 200, 'tol': 1e-6, 'mu_init': 1e-5},
-            }
-            self._fn = ca.nlpsol('mpc_fatrop', 'fatrop', problem.nlp, opts)
+            fatrop = {'print_level': 0, 'max_iter': 200, 'tol': 1e-6}
+            opts = {'print_time': False, 'structure_detection': 'auto', 'equality': problem.equality}
+            self._cold = ca.nlpsol('mpc_fatrop', 'fatrop', problem.nlp, {**opts, 'fatrop': fatrop})
+            self._warm = ca.nlpsol('mpc_fatrop_warm', 'fatrop', problem.nlp,
+                                   {**opts, 'fatrop': {**fatrop, **_WARM_FATROP}})
 
-    def solve(self, w0: np.ndarray, params: np.ndarray, x_init: np.ndarray) -> SolveOutput:
-        """Solve from the initial guess ``w0`` with parameters ``params`` and the current state ``x_init``."""
+    def solve(self, w0: np.ndarray, params: np.ndarray, x_init: np.ndarray, warm: bool = False) -> SolveOutput:
+        """Solve from the initial guess ``w0`` (``warm``: the previous solution shifted) for state ``x_init``."""
+        fn = self._warm if warm else self._cold
         pb = self.problem
         lbw, ubw = pb.bounds_with_initial_state(x_init)
         t0 = time.perf_counter()
-        sol = self._fn(x0=w0, p=params, lbx=lbw, ubx=ubw, lbg=pb.lbg, ubg=pb.ubg)
+        sol = fn(x0=w0, p=params, lbx=lbw, ubx=ubw, lbg=pb.lbg, ubg=pb.ubg)
         wall = time.perf_counter() - t0
-        stats = self._fn.stats()
+        stats = fn.stats()
         if self.kind == 'ipopt':
             message = str(stats.get('return_status', ''))
             status = _IPOPT_STATUS.get(message, SolveStatus.FAILED)
