@@ -75,6 +75,11 @@ def metrics_tables(block: dict[str, Any]) -> str:
         parts.append(_table(['target', 'centre in frame (%)', 'image height mean (px)', 'min (px)', 'max (px)'],
                             [(k, _pct(v['in_frame_fraction']), v['image_height_mean_px'], v['image_height_min_px'],
                               v['image_height_max_px']) for k, v in tg.items()]))
+    mo = block.get('motion', {})
+    if mo:
+        parts.append(_table(['drone', 'max speed (m/s)', 'plan following mean (m)', 'plan following max (m)'],
+                            [('', mo.get('max_speed_m_s'), mo.get('plan_following_mean_m'),
+                              mo.get('plan_following_max_m'))]))
     cl = block.get('clearance', {})
     sv = block.get('solver', {})
     parts.append(_table(

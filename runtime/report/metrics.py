@@ -98,9 +98,15 @@ def _block(plan: Plan, ser: Series, m: NDArray[np.bool_]) -> dict[str, Any]:
             'image_height_min_px': _num(float(h.min())) if h.size else None,
             'image_height_max_px': _num(float(h.max())) if h.size else None,
         }
+    follow = _abs_stats(ser.plan_following_error_m[m])
     clearance = {
         'min_obstacle_m': _nanmin(ser.min_obstacle_distance_m[m]),
         'min_target_m': _nanmin(ser.min_target_distance_m[m]),
+    }
+    motion = {
+        'max_speed_m_s': _num(float(np.max(ser.speed_m_s[m]))) if m.any() else None,
+        'plan_following_mean_m': follow['mean'],
+        'plan_following_max_m': follow['max'],
     }
     times = ser.solve_time_s[m]
     times = times[np.isfinite(times)] * 1e3
@@ -126,6 +132,7 @@ def _block(plan: Plan, ser: Series, m: NDArray[np.bool_]) -> dict[str, Any]:
         'focal_length': focal,
         'targets': targets,
         'clearance': clearance,
+        'motion': motion,
         'solver': solver,
     }
 

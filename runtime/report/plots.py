@@ -123,6 +123,21 @@ def plot_image_heights(plan: Plan, ser: Series, path: Path) -> Path | None:
     return _finish(fig, path)
 
 
+def plot_motion(plan: Plan, ser: Series, path: Path) -> Path:
+    """Drone speed against its limit, and how far it ended from the MPC's plan one ΔT ahead."""
+    fig, axes = plt.subplots(2, 1, figsize=(8, 4.4), sharex=True)
+    axes[0].plot(ser.t_s, ser.speed_m_s, color=COLORS[0], label='speed')
+    axes[0].axhline(plan.drone.velocity_max_m_s, color=COLORS[0], linestyle='--', linewidth=1.0, label='limit')
+    axes[0].set_ylabel('speed (m/s)')
+    axes[0].legend(fontsize=7)
+    axes[1].plot(ser.t_s, ser.plan_following_error_m, color=COLORS[1])
+    axes[1].set_ylabel('plan-following error (m)')
+    axes[1].set_xlabel('t (s)')
+    for ax in axes:
+        _switches(ax, plan, ser)
+    return _finish(fig, path)
+
+
 def plot_intrinsics(plan: Plan, ser: Series, path: Path) -> Path:
     """Focal length (mm), focus distance (m) and aperture (f-number) over time, with their limits."""
     fig, axes = plt.subplots(3, 1, figsize=(8, 6), sharex=True)
@@ -255,6 +270,7 @@ FIGURES = (
     ('focal_distance.png', 'Focal length and distance vs desired', plot_focal_and_distance),
     ('image_heights.png', 'Target image heights', plot_image_heights),
     ('intrinsics.png', 'Intrinsics over time', plot_intrinsics),
+    ('motion.png', 'Drone speed and plan following', plot_motion),
     ('trajectory_top.png', 'Drone trajectory, top view', plot_trajectory_top),
     ('trajectory_3d.png', 'Drone trajectory, 3D', plot_trajectory_3d),
     ('cost_terms.png', 'Cost terms over time', plot_cost_terms),
@@ -282,6 +298,7 @@ __all__ = [
     'plot_image_heights',
     'plot_image_positions',
     'plot_intrinsics',
+    'plot_motion',
     'plot_solver',
     'plot_trajectory_3d',
     'plot_trajectory_top',

@@ -75,6 +75,9 @@ class Series:
     points: dict[str, PointSeries]
     views: dict[str, ViewSeries]
     min_obstacle_distance_m: Array
+    #: |p(t_k+1) − p̂_k(t_k+1)|: how far the drone ended from where the MPC planned it one ΔT ahead (m).
+    plan_following_error_m: Array
+    speed_m_s: Array
     min_target_distance_m: Array
     solve_time_s: Array
     iterations: Array
@@ -145,6 +148,8 @@ def build_series(plan: Plan, ticks: Sequence[Tick]) -> Series:
         points={k: PointSeries(_nan(n), _nan(n), _nan(n), _nan(n), _nan(n)) for k in point_keys},
         views={k: ViewSeries(_nan(n), _nan(n), _nan(n)) for k in view_keys},
         min_obstacle_distance_m=_nan(n),
+        plan_following_error_m=_nan(n),
+        speed_m_s=np.array([float(np.linalg.norm(tk.vehicle.v_world)) for tk in ticks], dtype=float),
         min_target_distance_m=_nan(n),
         solve_time_s=_nan(n),
         iterations=_nan(n),
@@ -214,6 +219,9 @@ def build_series(plan: Plan, ticks: Sequence[Tick]) -> Series:
             for k, val in tk.solve.cost_terms.items():
                 ser.cost_terms[k][i] = val
         ser.solve_status.append(tk.solve.status if tk.solve is not None else 'none')
+        if i + 1 < n and tk.solve is not None and len(tk.solve.p_world_plan) > 1:
+            ser.plan_following_error_m[i] = float(np.linalg.norm(
+                np.asarray(ticks[i + 1].vehicle.p_world) - np.asarray(tk.solve.p_world_plan[1])))
     return ser
 
 

@@ -12,9 +12,12 @@ import json
 import math
 from dataclasses import replace
 
+import numpy as np
 import pytest
 
 from runtime.report.metrics import summarize
+from runtime.state import VehicleState
+from runtime.tick import SolveSummary
 from shotlang.expr import Num
 from shotlang.plan import FrameTerm
 from tests.plans import cowboy_shot_plan, dolly_zoom_plan
@@ -156,3 +159,15 @@ def test_target_in_frame_fraction_counts_the_centre_inside_the_image():
     ticks = [tick(0.0, 'cowboy-shot'), tick(0.3, 'cowboy-shot', aside)]
     tg = summarize(cowboy_shot_plan(), ticks)['sequences'][0]['targets']['actor']
     assert tg['in_frame_fraction'] == pytest.approx(0.5)
+
+
+def test_plan_following_error_compares_the_next_position_with_the_plan():
+    plan_p = np.array([[0.0, -10.0, 0.9], [0.0, -9.7, 0.9]] + [[0.0, -9.4, 0.9]] * 4)
+    sol = SolveSummary('success', 5, 0.01, {'total': 1.0}, plan_p)
+    moving = vehicle(0.3, p=(0.0, -9.5, 0.9))
+    moving = VehicleState(0.3, moving.p_world, np.array([0.0, 1.0, 0.0]), moving.R_wc, 0.035, 8.0, 4.0)
+    ticks = [tick(0.0, 'cowboy-shot', sol=sol), tick(0.3, 'cowboy-shot', moving)]
+    motion = summarize(cowboy_shot_plan(), ticks)['sequences'][0]['motion']
+    # Planned y = −9.7 m one ΔT ahead, reached −9.5 m: 0.2 m; the last tick has no successor.
+    assert motion['plan_following_max_m'] == pytest.approx(0.2)
+    assert motion['max_speed_m_s'] == pytest.approx(1.0)

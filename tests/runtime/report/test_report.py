@@ -38,7 +38,7 @@ def test_report_writes_summary_plots_and_page(tmp_path):
     assert [s['name'] for s in summary['sequences']] == ['cowboy-shot', 'dolly-zoom']
     assert [s['ticks'] for s in summary['sequences']] == [5, 25]
     names = sorted(p.name for p in paths.plots)
-    assert names == sorted(['image_positions.png', 'depth_of_field.png', 'focal_distance.png', 'image_heights.png', 'intrinsics.png',
+    assert names == sorted(['image_positions.png', 'depth_of_field.png', 'focal_distance.png', 'image_heights.png', 'intrinsics.png', 'motion.png',
                             'trajectory_top.png', 'trajectory_3d.png', 'cost_terms.png', 'solver.png'])
     assert all(p.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n' for p in paths.plots)
 
