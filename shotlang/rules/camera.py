@@ -132,10 +132,15 @@ def _view_too_fast(compiled: Compiled) -> Iterable[Diagnostic]:
         for j, view in enumerate(seg.view):
             if view.distance_m is None:
                 continue
-            series = [samples(e, seg, progress=progress) for e in (view.distance_m, view.azimuth_rad, view.elevation_rad)]
-            if any(s is None for s in series):
+            series = []
+            for e in (view.distance_m, view.azimuth_rad, view.elevation_rad):
+                s = samples(e, seg, progress=progress)
+                if not s:
+                    break
+                series.append([v for _, v in s] if len(s) > 1 else [s[0][1]] * (n + 1))
+            if len(series) < 3:
                 continue
-            d, az, el = ([v for _, v in s] if len(s) > 1 else [s[0][1]] * (n + 1) for s in series)  # type: ignore[union-attr]
+            d, az, el = series
             pts = [(r * math.cos(e) * math.cos(a), r * math.cos(e) * math.sin(a), r * math.sin(e))
                    for r, a, e in zip(d, az, el, strict=True)]
             dt = seg.duration_s / n
