@@ -129,6 +129,7 @@ def _rerun_mpc(plan: Plan, ticks: list[Tick]) -> dict[str, Any]:
     t_flown = np.array([tk.t_s for tk in ticks])
     p_flown = np.array([tk.vehicle.p_world for tk in ticks])
     flown_dev: list[float] = []
+    next_dev: list[float] = []
     plan_dev: list[float] = []
     times: list[float] = []
     statuses: dict[str, int] = {}
@@ -146,7 +147,10 @@ def _rerun_mpc(plan: Plan, ticks: list[Tick]) -> dict[str, Any]:
         inside = t_h <= t_flown[-1] + 1e-9
         if inside.any():
             flown = np.stack([np.interp(t_h[inside], t_flown, p_flown[:, i]) for i in range(3)], axis=1)
-            flown_dev.append(float(np.max(np.linalg.norm(res.p_world[inside] - flown, axis=1))))
+            gaps = np.linalg.norm(res.p_world[inside] - flown, axis=1)
+            flown_dev.append(float(np.max(gaps)))
+            if len(gaps) > 1:
+                next_dev.append(float(gaps[1]))
         if tk.solve is not None and len(tk.solve.p_world_plan) == n + 1:
             plan_dev.append(float(np.max(np.linalg.norm(res.p_world - tk.solve.p_world_plan, axis=1))))
 
@@ -154,7 +158,9 @@ def _rerun_mpc(plan: Plan, ticks: list[Tick]) -> dict[str, Any]:
         return ({'mean': float(np.mean(values)), 'max': float(np.max(values))} if values
                 else {'mean': None, 'max': None})
 
+    # Over the horizon (max per tick), and at the next tick only: what the vehicle was asked to do next.
     return {'ticks': len(ticks), 'status': statuses, 'departure_from_flown_m': stats(flown_dev),
+            'departure_from_flown_next_step_m': stats(next_dev),
             'departure_from_recorded_plan_m': stats(plan_dev), 'solve_time_s': stats(times)}
 
 
@@ -261,9 +267,12 @@ def main(argv: Sequence[str] | None = None) -> int:
           f'×{res.realtime_factor:.1f} real time) -> {out}')
     if res.rerun_mpc is not None:
         dep = res.rerun_mpc['departure_from_flown_m']
+        nxt, rec = res.rerun_mpc['departure_from_flown_next_step_m'], res.rerun_mpc['departure_from_recorded_plan_m']
         if dep['max'] is not None:
-            print(f're-solved MPC departs from the flown path by {dep["mean"]:.3f} m on average, '
-                  f'{dep["max"]:.3f} m at most')
+            print(f're-solved MPC vs flown path: {nxt["mean"]:.3f} m at the next tick, {dep["mean"]:.3f} m over the '
+                  f'horizon on average ({dep["max"]:.3f} m at most)')
+        if rec['max'] is not None:
+            print(f're-solved MPC vs recorded plans: {rec["mean"]:.3f} m on average, {rec["max"]:.3f} m at most')
     return 0
 
 
