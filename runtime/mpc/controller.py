@@ -88,23 +88,22 @@ class Controller:
         w = out.w
         ok = bool(out.status in (SolveStatus.SUCCESS, SolveStatus.MAX_ITERATIONS) and np.all(np.isfinite(w)))
         if ok:
-            g = np.asarray(problem.constraints(w, params), float).ravel()
+            costs_dm, objective_dm, g_dm = problem.report(w, params)
+            g = np.asarray(g_dm, float).ravel()
             viol = np.max(np.concatenate([problem.lbg - g, g - problem.ubg, [0.0]]))
             X, U = problem.unpack_w(w, x_init)
             viol = max(viol, float(np.max(self._lbx - X[1:])), float(np.max(X[1:] - self._ubx)),
                        float(np.max(self._lbu - U)), float(np.max(U - self._ubu)))
             ok = bool(np.isfinite(viol) and viol <= FEASIBILITY_TOL)
-        if ok:
-            X, U = problem.unpack_w(w, x_init)
-            fallback = False
-        else:
+        fallback = not ok
+        if fallback:
             X, U = self._fallback_plan(t_s, x_init)
             w = problem.pack_w(X, U)
-            fallback = True
+            costs_dm, objective_dm, _ = problem.report(w, params)
         self._prev = (t_s, X, U)
         self._prev_fallback = fallback
-        objective = float(problem.objective(w, params))
-        costs = np.asarray(problem.costs(w, params), float)
+        objective = float(objective_dm)
+        costs = np.asarray(costs_dm, float)
         if not np.all(np.isfinite(costs)):
             costs = np.where(np.isfinite(costs), costs, 0.0)
         return MpcResult(

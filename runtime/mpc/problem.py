@@ -165,6 +165,8 @@ class Problem:
     constraints: ca.Function
     #: objective(w, p) -> the objective in paper units (without OBJECTIVE_SCALE).
     objective: ca.Function
+    #: report(w, p) -> (costs, objective, g) in one evaluation, for the controller's checks.
+    report: ca.Function
     horizon_steps: int
     #: x_0 is a decision variable fixed by its bounds (else a parameter, first in p).
     lifted_initial_state: bool = True
@@ -411,6 +413,7 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
     costs = ca.Function('costs', [w, p_all], [ca.vertcat(*stage_costs)])
     constraints = ca.Function('constraints', [w, p_all], [nlp['g']])
     objective_fn = ca.Function('objective', [w, p_all], [objective])
+    report = ca.Function('report', [w, p_all], [ca.vertcat(*stage_costs), objective, nlp['g']])
     return Problem(
         segment_indices=tuple(segment_indices),
         nlp=nlp,
@@ -423,6 +426,7 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
         costs=costs,
         constraints=constraints,
         objective=objective_fn,
+        report=report,
         horizon_steps=N,
         lifted_initial_state=lifted,
     )
