@@ -612,6 +612,12 @@ class _Compiler:
         if node is None:
             return None
         names = {n: Quantity(ex.Num(v), PIXELS) for n, v in named.items()}
+        raw = node.value
+        if isinstance(raw, int | float) and not isinstance(raw, bool) and abs(raw) >= 2:
+            # a fraction of the frame is 0..1; 320 is almost surely meant as pixels
+            self.report(node.span, 'E101', f'{what} is a bare number {raw}; fractions of the frame are 0 to 1',
+                        f'write {raw}px for pixels, or a fraction such as {min(abs(raw) / size, 1):.2g}')
+            return None
         e = self.quantity(node, (PIXELS, NONE), key, what, names=names, constant=False)
         if e is None:
             return None

@@ -120,3 +120,11 @@ def test_every_example_lints_clean_and_compiles(path: Path) -> None:
     assert [d for d in diags if d.severity != 'note'] == []
     plan = shotlang.compile(script)
     assert plan.segments
+
+
+def test_bare_number_above_one_in_a_frame_position_asks_for_pixels() -> None:
+    from shotlang.rules import splice
+
+    text = splice('sequences:\n  - name: a\n    duration: 10s\n    frame:\n      actor: {at: [320, 0.5]}\n')
+    (diag,) = shotlang.check(shotlang.loads(text))
+    assert (diag.code, diag.help) == ('E101', 'write 320px for pixels, or a fraction such as 0.33')
