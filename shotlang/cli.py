@@ -123,6 +123,9 @@ def _compile(args: argparse.Namespace) -> int:
     if errors or compiled.plan is None:
         print(format_human(errors, {script.path: script.text}), file=sys.stderr)
         return 1
+    warnings = [d for d in diags if d.severity == 'warning']
+    if warnings:
+        print(format_human(warnings, {script.path: script.text}), file=sys.stderr)
     print(compiled.plan.to_json() if args.json else timeline_table(compiled.plan))
     return 0
 
