@@ -126,9 +126,35 @@ def goal_points(plan: Plan, t_s: float, vehicle: VehicleState,
             for ft in seg.frame]
 
 
+def target_boxes(plan: Plan, vehicle: VehicleState, K: np.ndarray,
+                 targets: Sequence[TargetState]) -> list[tuple[str, float, float, float, float]]:
+    """(name, u_min, v_min, u_max, v_max) of each target's box projected into the cine image (px).
+
+    The box is the target's width × width × height around its centre; targets behind the camera are left out.
+    """
+    from runtime import optics
+
+    sizes = {t.name: (t.width_m, t.height_m) for t in plan.targets}
+    out = []
+    for tgt in targets:
+        width, height = sizes.get(tgt.name, (0.5, 1.0))
+        half = np.array([width / 2, width / 2, height / 2])
+        corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
+        world = tgt.p_world + corners @ np.asarray(tgt.R_wt, dtype=float).T
+        u, v, z = optics.project(world, vehicle.p_world, vehicle.R_wc, K)
+        if not np.all(np.isfinite(z)) or np.any(z <= 0.0):
+            continue
+        out.append((tgt.name, float(np.min(u)), float(np.min(v)), float(np.max(u)), float(np.max(v))))
+    return out
+
+
+def _box(stamp_ns: int, u0: float, v0: float, u1: float, v1: float, color: Any) -> Any:
+    return _points(stamp_ns, 2, [(u0, v0), (u1, v0), (u1, v1), (u0, v1)], color, 2.0)
+
+
 def image_annotations(stamp_ns: int, plan: Plan, t_s: float, vehicle: VehicleState, targets: Sequence[TargetState],
-                detections: Sequence[Detection]) -> Any:
-    """foxglove_msgs/ImageAnnotations on the cine image: thirds grid, goal points, cine detections."""
+                      detections: Sequence[Detection], K: np.ndarray | None = None) -> Any:
+    """foxglove_msgs/ImageAnnotations on the cine image: thirds grid, goal points, target boxes, cine detections."""
     T = m._t()
     w, h = plan.camera.image_width_px, plan.camera.image_height_px
     grid = [(w / 3, 0), (w / 3, h), (2 * w / 3, 0), (2 * w / 3, h), (0, h / 3), (w, h / 3), (0, 2 * h / 3),
@@ -141,12 +167,29 @@ def image_annotations(stamp_ns: int, plan: Plan, t_s: float, vehicle: VehicleSta
         circles.append(T['foxglove_msgs/msg/CircleAnnotation'](
             timestamp=m.stamp(stamp_ns), position=_p2(u, v), diameter=14.0, thickness=2.0,
             fill_color=_fcolor(0.0, 0.0, 0.0, 0.0), outline_color=_fcolor(1.0, 0.85, 0.0)))
-        texts.append(T['foxglove_msgs/msg/TextAnnotation'](
-            timestamp=m.stamp(stamp_ns), position=_p2(u + 10, v - 10), text=label, font_size=14.0,
-            text_color=_fcolor(1.0, 0.85, 0.0), background_color=_fcolor(0.0, 0.0, 0.0, 0.4)))
-    for d in detections:
-        if d.camera != 'cine':
-            continue
-        box = [(d.u_min_px, d.v_min_px), (d.u_max_px, d.v_min_px), (d.u_max_px, d.v_max_px), (d.u_min_px, d.v_max_px)]
-        pts.append(_points(stamp_ns, 2, box, _fcolor(0.1, 0.9, 1.0), 2.0))
+        texts.append(_text(stamp_ns, u + 10, v - 10, label, _fcolor(1.0, 0.85, 0.0)))
+    if K is not None:
+        for name, u0, v0, u1, v1 in target_boxes(plan, vehicle, K, targets):
+            pts.append(_box(stamp_ns, u0, v0, u1, v1, _fcolor(0.9, 0.6, 0.1)))
+            texts.append(_text(stamp_ns, u0, v0 - 16, name, _fcolor(0.9, 0.6, 0.1)))
+    pts += detection_boxes(stamp_ns, [d for d in detections if d.camera == 'cine'])
     return T['foxglove_msgs/msg/ImageAnnotations'](circles=circles, points=pts, texts=texts)
+
+
+def _text(stamp_ns: int, u: float, v: float, text: str, color: Any) -> Any:
+    return m._t()['foxglove_msgs/msg/TextAnnotation'](
+        timestamp=m.stamp(stamp_ns), position=_p2(u, v), text=text, font_size=14.0, text_color=color,
+        background_color=_fcolor(0.0, 0.0, 0.0, 0.4))
+
+
+def detection_boxes(stamp_ns: int, detections: Sequence[Detection]) -> list[Any]:
+    """A LINE_LOOP PointsAnnotation per detection box."""
+    return [_box(stamp_ns, d.u_min_px, d.v_min_px, d.u_max_px, d.v_max_px, _fcolor(0.1, 0.9, 1.0)) for d in detections]
+
+
+def perception_annotations(stamp_ns: int, detections: Sequence[Detection]) -> Any:
+    """foxglove_msgs/ImageAnnotations on the perception image: the detector's boxes with class and score."""
+    texts = [_text(stamp_ns, d.u_min_px, d.v_min_px - 16, f'{d.cls} {d.score:.2f}', _fcolor(0.1, 0.9, 1.0))
+             for d in detections]
+    return m._t()['foxglove_msgs/msg/ImageAnnotations'](circles=[], points=detection_boxes(stamp_ns, detections),
+                                                        texts=texts)

@@ -54,6 +54,7 @@ TOPICS: dict[str, str] = {
     '/perception/camera_info': 'sensor_msgs/msg/CameraInfo',
     '/markers': 'visualization_msgs/msg/MarkerArray',
     '/cine/annotations': 'foxglove_msgs/msg/ImageAnnotations',
+    '/perception/annotations': 'foxglove_msgs/msg/ImageAnnotations',
 }
 _LATCHED_TOPICS = frozenset({'/tf_static', '/shot/script', '/shot/plan'})
 
@@ -217,7 +218,11 @@ class Recorder:
                                                          tick.targets_est))
             cine_ns = self._stamp(tick.cine_frame.stamp_s) if tick.cine_frame is not None else ns
             self._write('/cine/annotations', cine_ns,
-                        overlays.image_annotations(cine_ns, plan, tick.t_s, vehicle, seen, tick.detections))
+                        overlays.image_annotations(cine_ns, plan, tick.t_s, vehicle, seen, tick.detections, K_cine))
+            if tick.perception_frame is not None:
+                perc_ns = self._stamp(tick.perception_frame.stamp_s)
+                perc_dets = [d for d in tick.detections if d.camera == 'perception']
+                self._write('/perception/annotations', perc_ns, overlays.perception_annotations(perc_ns, perc_dets))
         self.ticks_written += 1
         self._flush()
 

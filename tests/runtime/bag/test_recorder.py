@@ -118,6 +118,27 @@ def test_annotations_show_the_goal_points_and_the_thirds_grid(recorded: Path) ->
     assert (grid.type, len(grid.points), grid.points[0].x) == (4, 8, 320.0)
 
 
+def test_annotations_box_the_target_where_it_projects(recorded: Path, plan: Plan, flight_ticks: list[Tick]) -> None:
+    from runtime import optics
+
+    ann = _messages(recorded, '/cine/annotations')[0][1]
+    box = [p for p in ann.points if p.type == 2][0]  # type: ignore[attr-defined]
+    us, vs = [q.x for q in box.points], [q.y for q in box.points]
+    tick = flight_ticks[0]
+    K = optics.calibration_matrix(plan.camera, tick.vehicle.focal_length_m)
+    u, v, _ = optics.project(tick.targets_true[0].p_world, tick.vehicle.p_world, tick.vehicle.R_wc, K)
+    assert min(us) < u < max(us) and min(vs) < v < max(vs)  # the box holds the centre
+    # 1.8 m tall at 12.4 m with fy = 1414 px: about 205 px (a little more for the box's depth).
+    assert 200.0 < max(vs) - min(vs) < 230.0
+
+
+def test_perception_annotations_box_the_detections(recorded: Path) -> None:
+    ann = _messages(recorded, '/perception/annotations')[0][1]
+    box = ann.points[0]  # type: ignore[attr-defined]
+    assert [(q.x, q.y) for q in box.points] == [(10.0, 5.0), (20.0, 5.0), (20.0, 25.0), (10.0, 25.0)]
+    assert ann.texts[0].text == 'person 0.90'  # type: ignore[attr-defined]
+
+
 def test_markers_draw_frustum_dof_planes_targets_and_obstacles(recorded: Path) -> None:
     arr = _messages(recorded, '/markers')[0][1]
     assert sorted({mk.ns for mk in arr.markers}) == ['dof', 'estimates', 'frustum', 'obstacles', 'targets']  # type: ignore[attr-defined]
