@@ -1,4 +1,18 @@
-"""The CineMPC controller: one solve per tick over the plan, warm-started, with a safe fallback."""
+"""The CineMPC controller: one solve per tick over the plan, warm-started, with a safe fallback.
+
+Per tick: the segment window of the horizon's first step picks the prebuilt problem; the
+per-step masks, target predictions and occlusion rule fill its parameters; the previous
+solution shifted by the elapsed steps is the initial guess.  A returned point is used only
+when it is finite and satisfies every constraint to :data:`FEASIBILITY_TOL`; otherwise the
+previous solution's inputs are replayed from the current state (then braking), or, with no
+usable previous solution, the drone brakes to rest with gimbal and lens still.
+
+Occlusion rule (paper eq. occ2): for each pair whose boxes overlap vertically at k_0, the
+one fully left of the other stays left.  Once ordered, a pair keeps its order while the boxes
+stay side by side, even when they are briefly vertically apart (the drone passing over or under
+one of them); boxes within :data:`OCCLUSION_TOUCH_PX` count as side by side, since the previous
+tick holds them exactly touching.
+"""
 
 from __future__ import annotations
 

@@ -34,16 +34,21 @@ Desired viewpoint R*_wc = R_wt R*_tc: the camera sits at azimuth α around the t
 looks at the target's centre with a level horizon.  With e = (cosε cosα, cosε sinα, sinε) in
 the target frame, the camera axes are x = −e, y = (sinα, −cosα, 0), z = x × y.
 
-Constraints: x_0 = current state (through its bounds); the dynamics; input bounds (eq. inputConstraints); state
-bounds (eq. stateConstraints: geofence, speed ‖v‖ ≤ v_max, intrinsic ranges, gimbal pitch via
-R[2, 0] = −sin(pitch)); collision (eq. collisionConstraints) ‖p − p_t‖ ≥ d_min from every
-target centre and, horizontally, d_min + radius from every obstacle axis, and at step N that
-distance plus the braking distance from the relative speed s, ΔT·s + s²/(2 a_max), so that the
-drone can still stop after the horizon (without it a short horizon steers into a
-constraint it can no longer satisfy one tick later); occlusion (eq. occ):
-for a pair (i, j) whose boxes at k_0 overlap vertically with i fully left of j, box i's right
-edge stays left of box j's left edge, a linear inequality in pixels switched on per step by a
-parameter.  Bounds and path constraints apply from step 1 on (step 0 is the measured state).
+The objective is Σ_{k=1..N} of the stage totals (step 0 is the measured state, a constant) plus
+the regularisation of u_0.
+
+Constraints: x_0 = current state (through its bounds, or as a parameter); the dynamics; input
+bounds (eq. inputConstraints); state bounds (eq. stateConstraints: geofence, speed
+‖v‖ ≤ v_max, intrinsic ranges, gimbal pitch via R[2, 0] = −sin(pitch)); collision
+(eq. collisionConstraints) ‖p − p_t‖ ≥ d_min from every target centre and, horizontally,
+d_min + radius from every obstacle axis (always, for every target and obstacle: d_min is a
+safety bound of C), and at step N that distance plus the braking distance from the relative
+speed s, ΔT·s + s²/(2 a_max), so that the drone can still stop after the horizon (without it a
+short horizon steers into a constraint it can no longer satisfy one tick later); occlusion
+(eq. occ): for a pair (i, j) whose boxes at k_0 overlap vertically with i fully left of j, box
+i's right edge stays left of box j's left edge, a linear inequality in pixels (normalised by
+the image width) switched on per step by a parameter (the controller chooses the rule, see
+``controller.py``).  Bounds and path constraints apply from step 1 on.
 """
 
 from __future__ import annotations

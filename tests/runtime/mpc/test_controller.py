@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from benchmarks.mpc import predictions, start_vehicle
+from benchmarks.mpc import predictions, start_vehicle, three_target_plan
 from runtime.mpc import Controller, MpcError, SolveStatus
 from runtime.state import TargetPrediction
 from tests.plans import cowboy_shot_plan
@@ -100,3 +100,11 @@ def test_both_solver_paths_answer_the_same_first_tick():
     b = Controller(plan, solver='fast').step(0.0, start_vehicle(plan), predictions(plan, 0.0))
     assert b.objective == pytest.approx(a.objective, rel=1e-3)
     np.testing.assert_allclose(b.p_world, a.p_world, atol=1e-3)
+
+
+def test_both_solver_paths_agree_on_a_20_step_horizon_with_three_targets():
+    plan = three_target_plan(horizon=20)
+    a = Controller(plan, solver='ipopt').step(0.0, start_vehicle(plan), predictions(plan, 0.0))
+    b = Controller(plan, solver='fast').step(0.0, start_vehicle(plan), predictions(plan, 0.0))
+    assert a.status is SolveStatus.SUCCESS and b.status is SolveStatus.SUCCESS
+    assert b.objective == pytest.approx(a.objective, rel=1e-3)
