@@ -5,8 +5,9 @@ from pathlib import Path
 
 from shotlang.cli import main
 from shotlang.plan import Plan
+from tests.shotlang.paths import E3_PATH
 
-E3 = 'examples/e3_dolly_zoom.yaml'
+E3 = str(E3_PATH)
 BROKEN = Path(__file__).parent / 'broken'
 
 

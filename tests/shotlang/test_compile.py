@@ -9,13 +9,14 @@ import shotlang
 from shotlang.compile import u_positions, v_positions
 from shotlang.expr import Binary, Call, Distance, Num
 from shotlang.plan import Plan
+from tests.shotlang.paths import E3_PATH, EXAMPLES_DIR
 
-EXAMPLES = sorted(Path('examples').glob('*.yaml'))
+EXAMPLES = sorted(EXAMPLES_DIR.glob('*.yaml'))
 
 
 @pytest.fixture(scope='module')
 def e3() -> Plan:
-    return shotlang.compile(shotlang.load('examples/e3_dolly_zoom.yaml'))
+    return shotlang.compile(shotlang.load(E3_PATH))
 
 
 def test_e3_focal_length_ramps_from_35_to_450_mm_in_metres(e3: Plan) -> None:
@@ -37,7 +38,7 @@ def test_e3_dolly_zoom_keeps_the_cowboy_framing_and_viewpoint(e3: Plan) -> None:
 
 
 def test_same_previous_copies_every_entry_not_given() -> None:
-    text = Path('examples/e3_dolly_zoom.yaml').read_text()
+    text = E3_PATH.read_text()
     script = shotlang.loads(text + '  - name: hold\n    duration: 60s\n    same: dolly-zoom\n')
     plan = shotlang.compile(script)
     hold, zoom = plan.segments[2], plan.segments[1]
@@ -58,7 +59,7 @@ def test_e3_nose_on_the_upper_third_is_v_180_px(e3: Plan) -> None:
 
 
 def test_fractions_and_ramps_of_named_positions_become_pixels() -> None:
-    text = Path('examples/e3_dolly_zoom.yaml').read_text().replace(
+    text = E3_PATH.read_text().replace(
         'actor.nose: {at: [center, upper-third], weight: [0.5, 1]}',
         'actor.nose: {at: [ramp(left-third, right-third), 0.25], weight: [0.5, 1]}', 1)
     nose = shotlang.compile(shotlang.loads(text)).segments[0].frame[0]
@@ -83,7 +84,7 @@ def test_default_person_points_come_from_the_class_table(e3: Plan) -> None:
 
 
 def test_named_angles_become_azimuth_and_elevation() -> None:
-    text = Path('examples/e3_dolly_zoom.yaml').read_text().replace('angle: front', 'angle: three-quarter-left', 1)
+    text = E3_PATH.read_text().replace('angle: front', 'angle: three-quarter-left', 1)
     view = shotlang.compile(shotlang.loads(text)).segments[0].view[0]
     assert view.azimuth_rad == Num(math.pi / 4)
     assert view.elevation_rad == Num(0.0)
@@ -109,7 +110,7 @@ def test_class_table_matches_the_runtime() -> None:
 
 
 def test_compile_refuses_a_script_with_errors() -> None:
-    text = Path('examples/e3_dolly_zoom.yaml').read_text().replace('target: actor', 'target: acter', 1)
+    text = E3_PATH.read_text().replace('target: actor', 'target: acter', 1)
     with pytest.raises(shotlang.ScriptError, match='acter'):
         shotlang.compile(shotlang.loads(text))
 

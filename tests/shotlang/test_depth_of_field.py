@@ -22,6 +22,7 @@ from shotlang.thinlens import (
     near_range,
     reachable,
 )
+from tests.shotlang.paths import E3_PATH
 
 C = 0.03e-3
 F50 = 0.05
@@ -131,7 +132,7 @@ def test_ramped_goal_is_checked_over_the_whole_sequence() -> None:
 
 
 def test_e3_focus_goals_are_not_flagged() -> None:
-    _, diags = shotlang.load_and_check(Path('examples/e3_dolly_zoom.yaml'))
+    _, diags = shotlang.load_and_check(E3_PATH)
     assert 'E303' not in [d.code for d in diags]
 
 
@@ -140,7 +141,7 @@ def test_free_distance_to_a_static_target_is_checked_over_the_geofence() -> None
     # far = d + 40 m.  The farthest the geofence allows is the corner (100, 100, 40) m: d = 146.7 m, so
     # near 143.7 m, far 186.7 m: F = 2 · 143.7 · 186.7/330.4 = 162.4 m, h = 2 (F − f)/(F (1/143.7 − 1/186.7))
     # = 1245 m, A = f²/(h c) = 0.10595/(1245 · 3e-5) = 2.84 > 2.8; closer, A must be larger still.
-    text = Path('examples/e3_dolly_zoom.yaml').read_text().replace(
+    text = E3_PATH.read_text().replace(
         'aperture: {range: [f/1.2, f/22], rate: 3/s, initial: f/4}', 'aperture: {fixed: f/2.8}')
     diags = shotlang.check(shotlang.loads(text))
     (diag,) = [d for d in diags if d.code == 'E303']
@@ -151,7 +152,7 @@ def test_free_distance_to_a_static_target_is_checked_over_the_geofence() -> None
 def test_no_fixed_aperture_can_film_the_e3_dolly_zoom() -> None:
     # At the start (f = 35 mm, near d − 3 m, far d + 5 m) focus >= 4 m needs d >= 5.5 m, where A = 6.28 at most;
     # at the end the geofence caps A at 6.77 from below (see above), so no single f-number serves both.
-    text = Path('examples/e3_dolly_zoom.yaml').read_text()
+    text = E3_PATH.read_text()
     for fixed in ('f/2.8', 'f/4', 'f/5.6', 'f/8', 'f/11'):
         lens = text.replace('aperture: {range: [f/1.2, f/22], rate: 3/s, initial: f/4}', f'aperture: {{fixed: {fixed}}}')
         assert 'E303' in [d.code for d in shotlang.check(shotlang.loads(lens))], fixed

@@ -8,8 +8,9 @@ from hypothesis import strategies as st
 import shotlang
 from shotlang.compile import compile_script
 from shotlang.check import check_compiled
+from tests.shotlang.paths import EXAMPLES_DIR
 
-SOURCES = [p.read_text(encoding='utf-8') for p in sorted(Path('examples').glob('*.yaml'))]
+SOURCES = [p.read_text(encoding='utf-8') for p in sorted(EXAMPLES_DIR.glob('*.yaml'))]
 SOURCES += [p.read_text(encoding='utf-8') for p in sorted((Path(__file__).parent / 'broken').glob('*.yaml'))]
 
 TOKENS = ['0', '-1', '1e309', 'nan', '0s', '-5m', '12', 'f/0', '0mm', '[]', '{}', 'null', 'true', '"', "'", '{', '[',

@@ -2,6 +2,7 @@
 
 import shotlang
 from shotlang.load import parse_yaml
+from tests.shotlang.paths import E3_PATH
 
 
 def test_spans_are_one_based_line_and_column() -> None:
@@ -39,7 +40,7 @@ def test_empty_script_is_one_diagnostic() -> None:
 
 
 def test_load_keeps_the_typed_declarations_of_the_example() -> None:
-    script = shotlang.load('examples/e3_dolly_zoom.yaml')
+    script = shotlang.load(E3_PATH)
     assert script.well_formed
     assert script.name == 'dolly-zoom'
     assert [s.name for s in script.sequences] == ['cowboy-shot', 'dolly-zoom']

@@ -4,6 +4,7 @@ import pytest
 
 import shotlang
 from shotlang.rules import BASE_SCRIPT, all_rules, get_rule, splice
+from tests.shotlang.paths import E3_PATH
 
 RULES = [r for r in all_rules() if r.stage not in ('file', 'internal')]
 
@@ -70,7 +71,7 @@ def test_the_language_never_imports_the_runtime() -> None:
     import sys
 
     code = ('import sys, shotlang, shotlang.cli, shotlang.rules; '
-            'shotlang.check(shotlang.load("examples/e3_dolly_zoom.yaml")); '
+            f'shotlang.check(shotlang.load({str(E3_PATH)!r})); '
             'print(any(m == "runtime" or m.startswith("runtime.") for m in sys.modules))')
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == 'False'

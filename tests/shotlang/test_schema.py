@@ -6,8 +6,9 @@ import jsonschema
 
 import shotlang
 from shotlang.schema import SCHEMA_PATH
+from tests.shotlang.paths import E3_PATH
 
-E3 = open('examples/e3_dolly_zoom.yaml', encoding='utf-8').read()
+E3 = E3_PATH.read_text(encoding='utf-8')
 
 
 def _walk_properties(node, path='#'):
