@@ -16,7 +16,7 @@ from typing import Any, Literal
 
 import numpy as np
 from rosbags.interfaces import Connection, Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
-from rosbags.rosbag2 import StoragePlugin, Writer, WriterError
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer, WriterError
 
 from runtime.bag import messages as m
 from runtime.bag import overlays
@@ -74,11 +74,13 @@ class Recorder:
     (JPEG) for the colour images; depth is always 32FC1 in metres.  ``start_time_ns`` is the
     stamp of plan time 0 (default: the wall clock when the recorder opens).  The cine camera's
     aligned depth (/cine/depth, 2 MB a frame at 960×540) is only kept with ``cine_depth``.
+    ``compress`` zstd-compresses the MCAP chunks (half the size of a take with images, at no
+    measurable cost in writing or reading; sqlite3 bags are not compressed).
     """
 
     def __init__(self, path: str | Path, plan: Plan, storage: Literal['mcap', 'sqlite3'] = 'mcap',
                  image_format: Literal['raw', 'compressed'] = 'raw', start_time_ns: int | None = None,
-                 overlays: bool = True, cine_depth: bool = False) -> None:
+                 overlays: bool = True, cine_depth: bool = False, compress: bool = True) -> None:
         if storage not in _STORAGES:
             msg = f'unknown bag storage {storage!r} (expected mcap or sqlite3)'
             raise BagError(msg)
@@ -92,6 +94,7 @@ class Recorder:
         self.start_time_ns = start_time_ns
         self.draw_overlays = overlays
         self.cine_depth = cine_depth
+        self.compress = compress
         self.ticks_written = 0
         self._writer: Writer | None = None
         self._connections: dict[str, Connection] = {}
@@ -111,6 +114,8 @@ class Recorder:
             writer.set_custom_data('shotlang.plan_name', self.plan.name)
             writer.set_custom_data('shotlang.script_path', self.plan.source_path)
             writer.set_custom_data('shotlang.t0_ns', str(self.start_time_ns))
+            if self.compress and self.storage == 'mcap':
+                writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
             writer.open()
         except WriterError as err:
             msg = f'{self.path}: cannot create bag: {err}'

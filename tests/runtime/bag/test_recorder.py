@@ -192,3 +192,15 @@ def test_far_limit_past_the_hyperfocal_distance_is_infinite(tmp_path: Path, plan
     far = replace(flight_ticks[0], vehicle=replace(flight_ticks[0].vehicle, focus_distance_m=20.0))
     bag = record(tmp_path / 'far', plan, [far])
     assert math.isinf(_messages(bag, '/lens')[0][1].far_limit_m)  # type: ignore[attr-defined]
+
+
+def test_chunk_compression_shrinks_the_bag_and_reads_back(tmp_path: Path, plan: Plan,
+                                                           flight_ticks: list[Tick]) -> None:
+    from runtime.bag import read_flight
+
+    packed = record(tmp_path / 'zstd', plan, flight_ticks[:10])
+    plain = record(tmp_path / 'plain', plan, flight_ticks[:10], compress=False)
+    size = {p.name: sum(f.stat().st_size for f in p.iterdir()) for p in (packed, plain)}
+    assert size['zstd'] < 0.8 * size['plain']
+    back = read_flight(packed).ticks
+    assert len(back) == 10 and np.array_equal(back[9].cine_frame.rgb, flight_ticks[9].cine_frame.rgb)  # type: ignore[union-attr]
