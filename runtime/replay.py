@@ -173,7 +173,10 @@ def replay(bag_path: str | Path, plan: Plan | str | Path | None = None, out_dir:
     computes the summary).  Raises :class:`ReplayError` only when nothing can be scored.
     """
     wall0 = time.perf_counter()
-    tmap = topic_map if isinstance(topic_map, TopicMap) or topic_map is None else TopicMap.parse(topic_map)
+    try:
+        tmap = topic_map if isinstance(topic_map, TopicMap) or topic_map is None else TopicMap.parse(topic_map)
+    except BagError as err:
+        raise ReplayError(str(err)) from None
     # The report draws key frames from the cine images; perception needs its own camera's.
     want_frames = {'cine'} if out_dir is not None and report else set()
     if perception:
@@ -194,8 +197,22 @@ def replay(bag_path: str | Path, plan: Plan | str | Path | None = None, out_dir:
         msg = f'{bag_path}: nothing to replay: ' + ('; '.join(problems) if problems else 'no ticks')
         raise ReplayError(msg)
     if perception:
-        ticks = _reperceive(the_plan, ticks, detector, problems)
-    rerun = _rerun_mpc(the_plan, ticks) if rerun_mpc else None
+        from runtime.perception import PerceptionError
+
+        try:
+            ticks = _reperceive(the_plan, ticks, detector, problems)
+        except PerceptionError as err:
+            msg = f'--perception on {bag_path}: {err}'
+            raise ReplayError(msg) from None
+    rerun = None
+    if rerun_mpc:
+        from runtime.mpc.errors import MpcError
+
+        try:
+            rerun = _rerun_mpc(the_plan, ticks)
+        except MpcError as err:
+            msg = f'--rerun-mpc on {bag_path}: {err}'
+            raise ReplayError(msg) from None
     shot_s = ticks[-1].t_s - ticks[0].t_s + the_plan.controller.dt_s
     run_info: dict[str, Any] = {'source': 'replay', 'bag': str(bag_path), 'ticks': len(ticks),
                                 'problems': problems, 'skipped_messages': flight.skipped_messages,

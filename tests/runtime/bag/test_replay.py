@@ -123,3 +123,13 @@ def test_perception_rerun_on_recorded_frames_finds_the_actor(dry: Path) -> None:
               for t in res.ticks if t.targets_est]
     assert len(errors) == 15 and [len(t.detections) for t in res.ticks] == [1] * 15
     assert float(np.median(errors)) < 0.2  # the actor is 12 m away; the tracker lands within 20 cm
+
+
+def test_unavailable_detector_is_one_replay_error(recorded: Path) -> None:
+    with pytest.raises(ReplayError, match='--perception on .*flight: '):
+        replay(recorded, report=False, perception=True, detector='no-such-detector')
+
+
+def test_bad_topic_map_is_a_replay_error(recorded: Path) -> None:
+    with pytest.raises(ReplayError, match="topic map entry 'odom': expected role=/topic"):
+        replay(recorded, report=False, topic_map=['odom'])
