@@ -133,3 +133,26 @@ def test_unavailable_detector_is_one_replay_error(recorded: Path) -> None:
 def test_bad_topic_map_is_a_replay_error(recorded: Path) -> None:
     with pytest.raises(ReplayError, match="topic map entry 'odom': expected role=/topic"):
         replay(recorded, report=False, topic_map=['odom'])
+
+
+def test_cli_bag_export_writes_a_ros1_bag(recorded: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / 'take.bag'
+    assert bag_main(['export', str(recorded), str(out)]) == 0
+    assert out.is_file() and out.read_bytes()[:13] == b'#ROSBAG V2.0\n'
+
+
+def test_cli_bag_export_refuses_a_name_without_bag_suffix(recorded: Path, tmp_path: Path,
+                                                         capsys: pytest.CaptureFixture[str]) -> None:
+    assert bag_main(['export', str(recorded), str(tmp_path / 'take.mcap')]) == 1
+    assert 'a ROS 1 bag must be named *.bag' in capsys.readouterr().err
+
+
+def test_cli_bag_recover_reports_what_it_salvaged(recorded: Path, tmp_path: Path,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    cut = tmp_path / 'cut'
+    cut.mkdir()
+    data = (recorded / 'flight.mcap').read_bytes()
+    (cut / 'cut.mcap').write_bytes(data[: len(data) // 2])
+    assert bag_main(['recover', str(cut), str(tmp_path / 'fixed')]) == 0
+    out = capsys.readouterr().out
+    assert out.startswith(f'{tmp_path / "fixed"}: ') and 'messages recovered' in out and 'truncated record' in out
