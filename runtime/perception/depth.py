@@ -106,13 +106,15 @@ def target_pixel(det: Detection, spec: TargetSpec, K: Array, depth_m: float,
 
 def measure(frame: CameraFrame, det: Detection, spec: TargetSpec,
             settings: DepthSettings = DepthSettings(), R_wt: Array | None = None,
-            iterations: int = 3) -> Measurement | None:
+            yaw_std_rad: float = 0.0, iterations: int = 3) -> Measurement | None:
     """The world position of ``spec``'s centre seen as ``det`` in ``frame``; None without valid depth.
 
-    ``R_wt`` is the target's current orientation estimate (the script's heading if None).  The
-    centre starts as the box centre a little behind ρ and is refined ``iterations`` times with
-    the body model: centre pixel = box centre + (expected centre − expected box centre), centre
-    depth = ρ + (expected centre depth − expected ρ).
+    ``R_wt`` is the target's current orientation estimate (the script's heading if None), and
+    ``yaw_std_rad`` its heading uncertainty.  The centre starts as the box centre a little
+    behind ρ and is refined ``iterations`` times with the body model: centre pixel = box centre
+    + (expected centre − expected box centre), centre depth = ρ + (expected centre depth −
+    expected ρ).  How much these corrections change when the heading is off by ±``yaw_std_rad``
+    is added to the measurement's uncertainty (a plane's near wing moves metres as it turns).
     """
     if frame.depth_m is None:
         return None
@@ -126,21 +128,35 @@ def measure(frame: CameraFrame, det: Detection, spec: TargetSpec,
     v_box = 0.5 * (float(np.clip(det.v_min_px, 0, h)) + float(np.clip(det.v_max_px, 0, h)))
     u, v = target_pixel(det, spec, K, rho, w, h)
     z = rho + 0.25 * min(spec.width_m, spec.height_m)
+    guess = np.asarray(back_project(u, v, z, K, frame.p_world, frame.R_wc), dtype=float)
     for _ in range(iterations):
-        guess = np.asarray(back_project(u, v, z, K, frame.p_world, frame.R_wc), dtype=float)
         ev = expected_view(spec, guess, R, K, frame.p_world, frame.R_wc, w, h)
         if ev is None:
             break
         u, v = u_box + ev.centre_u_px - ev.box_u_px, v_box + ev.centre_v_px - ev.box_v_px
         z = rho + ev.centre_depth_m - ev.rho_m
-    p_world = np.asarray(back_project(u, v, z, K, frame.p_world, frame.R_wc), dtype=float)
+        guess = np.asarray(back_project(u, v, z, K, frame.p_world, frame.R_wc), dtype=float)
+    p_world = guess
+    spread_u = spread_v = spread_z = 0.0
+    if yaw_std_rad > 0.0 and iterations > 0:
+        base = expected_view(spec, p_world, R, K, frame.p_world, frame.R_wc, w, h)
+        for sign in (-1.0, 1.0):
+            other = expected_view(spec, p_world, R @ yaw_rotation(sign * yaw_std_rad), K, frame.p_world,
+                                  frame.R_wc, w, h)
+            if base is None or other is None:
+                continue
+            spread_u = max(spread_u, abs((other.centre_u_px - other.box_u_px) - (base.centre_u_px - base.box_u_px)))
+            spread_v = max(spread_v, abs((other.centre_v_px - other.box_v_px) - (base.centre_v_px - base.box_v_px)))
+            spread_z = max(spread_z, abs((other.centre_depth_m - other.rho_m) - (base.centre_depth_m - base.rho_m)))
     # Noise in the optical frame (x right, y down, z forward), then rotated to the world; the
     # body model's offset is uncertain by a part of the target's size.
-    sigma_u = settings.pixel_std_px + settings.pixel_std_box_fraction * (det.u_max_px - det.u_min_px)
-    sigma_v = settings.pixel_std_px + settings.pixel_std_box_fraction * (det.v_max_px - det.v_min_px)
+    sigma_u = math.hypot(settings.pixel_std_px + settings.pixel_std_box_fraction * (det.u_max_px - det.u_min_px),
+                         spread_u)
+    sigma_v = math.hypot(settings.pixel_std_px + settings.pixel_std_box_fraction * (det.v_max_px - det.v_min_px),
+                         spread_v)
     sx, sy = z * sigma_u / K[0, 0], z * sigma_v / K[1, 1]
-    sz = math.hypot(settings.depth_std_m + settings.depth_std_per_m * rho,
-                    settings.offset_std_fraction * max(z - rho, 0.0))
+    sz = math.sqrt((settings.depth_std_m + settings.depth_std_per_m * rho) ** 2
+                   + (settings.offset_std_fraction * max(z - rho, 0.0)) ** 2 + spread_z**2)
     R_wo = np.asarray(frame.R_wc, dtype=float) @ BODY_TO_OPTICAL.T
     cov = R_wo @ np.diag([sx**2, sy**2, sz**2]) @ R_wo.T
     return Measurement(det, u, v, rho, p_world, cov)

@@ -94,6 +94,16 @@ class TargetFilter:
         """Correct with a measured centre ``z_world`` (3,) m of covariance ``R_world`` (3, 3) m²."""
         self._kf.update(np.asarray(z_world, dtype=float), R=np.asarray(R_world, dtype=float))
 
+    def heading_std_rad(self) -> float:
+        """Standard deviation (rad) of the direction of the horizontal velocity, π/2 when it is unknown."""
+        v = self._kf.x[3:5]
+        speed = float(np.linalg.norm(v))
+        if speed < 1e-6:
+            return math.pi / 2
+        across = np.array([-v[1], v[0]]) / speed
+        s_across = math.sqrt(max(float(across @ self._kf.P[3:5, 3:5] @ across), 0.0))
+        return min(math.pi / 2, math.atan2(s_across, speed))
+
     def open_velocity(self, velocity_std_m_s: float) -> None:
         """Forget what is known of the velocity (a manoeuvre): its covariance becomes σ² I, uncorrelated."""
         P = np.array(self._kf.P, dtype=float)

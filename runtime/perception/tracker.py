@@ -63,6 +63,8 @@ class TrackerSettings:
     #: Orientation hysteresis (m/s): follow the velocity above ``speed_on``, hold below ``speed_off``.
     speed_on_m_s: float = 0.6
     speed_off_m_s: float = 0.3
+    #: Heading uncertainty (rad) of a target not moving fast enough to show its heading.
+    heading_std_static_rad: float = 0.35
     #: Time constant (s) of the low-pass on the velocity whose direction gives the heading.
     heading_smoothing_s: float = 0.5
     #: Depth validity and measurement noise; None takes the range of the plan's depth camera.
@@ -194,9 +196,10 @@ class Tracker:
                 # The body model is used level: a noisy climb rate must not tilt it and move
                 # the measurement, which would feed back into the velocity.
                 level_R = yaw_rotation(yaw_of(track.orientation.R_wt))
+                yaw_std = self._heading_std_rad(track)
                 for j, det in enumerate(kept):
                     if det.cls == track.spec.cls:
-                        m = measure(frame, det, track.spec, depth, level_R)
+                        m = measure(frame, det, track.spec, depth, level_R, yaw_std)
                         if m is not None:
                             pair[(i, j)] = m
         measured: dict[str, Measurement] = {}
@@ -223,7 +226,14 @@ class Tracker:
         loose = assign(free, self.settings.manoeuvre_gate_chi2)
         for a, j in loose.matches:
             if a in result.unmatched_tracks:
-                self._correct(active[a], pair[(active[a], j)], t_s, measured, claimed, manoeuvre=True)
+                i = active[a]
+                track = self._tracks[i]
+                # Its heading is unknown now: measure again with the body model at any heading
+                # within ±45°, which leans on the image position rather than the depth offset.
+                assert frame is not None
+                again = measure(frame, kept[j], track.spec, depth, yaw_rotation(yaw_of(track.orientation.R_wt)),
+                                math.pi / 4)
+                self._correct(i, again or pair[(i, j)], t_s, measured, claimed, manoeuvre=True)
         # Tracks without an estimate take a free detection of their class; LOST tracks take one
         # near where they were lost.
         for i, track in enumerate(self._tracks):
@@ -270,6 +280,12 @@ class Tracker:
                 track.orientation.update(track.filter.v_world, t_s - self._last_t_s)
         self._last_t_s = t_s
         return self._answer(t_s, measured, kept)
+
+    def _heading_std_rad(self, track: _Track) -> float:
+        """Uncertainty (rad) of the heading the body model is placed with."""
+        if track.filter is None or not track.orientation.following_motion:
+            return self.settings.heading_std_static_rad
+        return max(track.filter.heading_std_rad(), self.settings.heading_std_static_rad / 4.0)
 
     def _correct(self, i: int, m: Measurement, t_s: float, measured: dict[str, Measurement],
                  claimed: set[int], manoeuvre: bool) -> None:
