@@ -3,17 +3,17 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
-from runtime.bag.errors import BagError
-from runtime.bag.reader import _open
+from runtime.bag.reader import open_reader
 
 
 def bag_info(path: str | Path) -> str:
     """Topics, types, message counts, duration and the embedded script's name of the bag at ``path``."""
     path = Path(path)
     problems: list[str] = []
-    reader, _target, _rec, tmp = _open(path, problems)
+    reader, _target, _rec, tmp = open_reader(path, problems)
     try:
         topics = reader.topics
         name = ''
@@ -39,11 +39,7 @@ def bag_info(path: str | Path) -> str:
             lines.append(f'  {topic:<{width}}  {info.msgcount:>7}  {info.msgtype}')
         lines += [f'warning:  {p}' for p in problems]
         return '\n'.join(lines) + '\n'
-    except BagError:
-        raise
     finally:
         reader.close()
         if tmp is not None:
-            import shutil
-
             shutil.rmtree(tmp, ignore_errors=True)

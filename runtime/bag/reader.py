@@ -197,8 +197,12 @@ def _header_stamp(msg: Any, fallback: int) -> int:
     return fallback
 
 
-def _open(path: Path, problems: list[str]) -> tuple[AnyReader, Path, Recovered | None, Path | None]:
-    """AnyReader on ``path``; an unclosed or truncated bag is recovered into a temporary copy first."""
+def open_reader(path: Path, problems: list[str]) -> tuple[AnyReader, Path, Recovered | None, Path | None]:
+    """An open AnyReader on ``path``, the file it reads, the recovery (if any) and a temporary folder.
+
+    An unclosed or truncated bag is first recovered into the temporary folder; problems get a
+    line saying so.  The caller closes the reader and removes the folder.
+    """
     target = path
     if path.is_dir() and path.suffix == '.bag':  # AnyReader would take the directory for ROS 1
         files = sorted([*path.glob('*.mcap'), *path.glob('*.db3')])
@@ -253,7 +257,7 @@ def read_flight(path: str | Path, topic_map: TopicMap | None = None, dt_s: float
     cameras = ({'cine', 'perception'} if frames is True else set() if frames is False else set(frames))
     tmap = topic_map or TopicMap()
     problems: list[str] = []
-    reader, _target, recovered, tmp = _open(path, problems)
+    reader, _target, recovered, tmp = open_reader(path, problems)
     try:
         return _read(reader, path, tmap, dt_s, cameras, initial_lens, problems, recovered)
     finally:
