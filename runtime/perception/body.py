@@ -96,7 +96,7 @@ def _body_points(cls: str, width_m: float, height_m: float) -> Array:
     scale = np.array([width_m, width_m, height_m])
     pts = []
     for part in BODIES.get(cls, _WHOLE_BOX):
-        unit = _unit_samples(part.kind, 13 if part.kind == 'box' else 14)
+        unit = _unit_samples(part.kind, 9 if part.kind == 'box' else 10)
         pts.append(np.asarray(part.center) * scale + unit * np.asarray(part.half) * scale)
     out = np.vstack(pts)
     out.setflags(write=False)
@@ -141,9 +141,9 @@ def expected_view(spec: TargetSpec, p_world: Array, R_wt: Array, K: Array, p_cam
     ui, vi, zi = u[inside], v[inside], z[inside]
     u0, u1 = float(np.clip(u.min(), 0, image_width_px)), float(np.clip(u.max(), 0, image_width_px))
     v0, v1 = float(np.clip(v.min(), 0, image_height_px)), float(np.clip(v.max(), 0, image_height_px))
-    # Row minima in up to 12 bands of the box (no finer than the samples), then their median
+    # Row minima in up to 8 bands of the box (no finer than the samples), then their median
     # (paper eq. depth).
-    bands = int(np.clip(round(v1 - v0), 1, 12))
+    bands = int(np.clip(round(v1 - v0), 1, 8))
     idx = np.minimum(((vi - v0) / max(v1 - v0, 1e-9) * bands).astype(int), bands - 1)
     row_min = np.full(bands, np.inf)
     np.minimum.at(row_min, idx, zi)
