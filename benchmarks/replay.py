@@ -1,9 +1,10 @@
 """Replay throughput as a multiple of real time, on a recorded dry-run of at least 30 s, as JSON.
 
 Without a BAG argument it first records one: a dry-run of the E3 dolly-zoom script with camera
-images in the bag (JPEG colour, 32FC1 depth), image-based perception.  It then times three
+images in the bag (cine and perception JPEG colour, perception 32FC1 depth, zstd chunks),
+image-based perception.  It then times three
 replays of that bag: the metrics alone (states only, what ``summary.json`` needs), the full
-``shot replay`` (frames decoded, plots, report.html; no video) and ``--perception`` (detection
+``shot replay`` (cine frames decoded into key frames, plots, report.html; no video) and ``--perception`` (detection
 and tracking re-run on every recorded perception frame).
 
 Run: ``OMP_NUM_THREADS=1 python -m benchmarks.replay [BAG] [--seconds 36] [--repeat 3] [--keep DIR]``.
@@ -30,7 +31,8 @@ def record(out: Path, seconds: float) -> Path:
     """Dry-run the dolly zoom for ``seconds`` with images in the bag; the bag's path."""
     from runtime.dryrun import dry_run
 
-    res = dry_run(compile_script_file(EXAMPLE), out, video=False, perception='images', progress=False,
+    # video=True so the loop renders the cine frames that go into the bag beside the perception frames.
+    res = dry_run(compile_script_file(EXAMPLE), out, video=True, perception='images', progress=False,
                   duration_s=seconds, bag_images=True)
     assert res.bag is not None
     return res.bag

@@ -98,16 +98,16 @@ def _complete(plan: Plan, ticks: list[Tick]) -> list[Tick]:
     return out
 
 
-def _reperceive(plan: Plan, ticks: list[Tick], detector: str, problems: list[str]) -> list[Tick]:
-    """Run detection and tracking again on the recorded perception frames."""
+def _reperceive(plan: Plan, ticks: list[Tick], flight: Flight, detector: str, problems: list[str]) -> list[Tick]:
+    """Run detection and tracking again on the recorded perception frames, decoding one at a time."""
     from runtime.perception import Tracker, make_detector
 
     det = make_detector(detector, plan)
     tracker = Tracker(plan)
     out = []
     used = 0
-    for tk in ticks:
-        frame = tk.perception_frame
+    for i, tk in enumerate(ticks):
+        frame = flight.frame(i, 'perception')
         if frame is None or frame.depth_m is None:
             out.append(replace(tk, targets_est=()))
             continue
@@ -187,7 +187,7 @@ def replay(bag_path: str | Path, plan: Plan | str | Path | None = None, out_dir:
         cam = given.camera if given is not None else None
         lens = (cam.focal_length_m.initial, cam.focus_distance_m.initial, cam.aperture_fnum.initial) if cam else None
         flight = read_flight(bag_path, tmap, dt_s=given.controller.dt_s if given is not None else None,
-                             frames=want_frames, initial_lens=lens)
+                             frames=want_frames, initial_lens=lens, lazy_frames=True)
     except BagError as err:
         raise ReplayError(str(err)) from None
     the_plan = _plan_of(given, flight)
@@ -200,7 +200,7 @@ def replay(bag_path: str | Path, plan: Plan | str | Path | None = None, out_dir:
         from runtime.perception import PerceptionError
 
         try:
-            ticks = _reperceive(the_plan, ticks, detector, problems)
+            ticks = _reperceive(the_plan, ticks, flight, detector, problems)
         except PerceptionError as err:
             msg = f'--perception on {bag_path}: {err}'
             raise ReplayError(msg) from None
@@ -224,8 +224,9 @@ def replay(bag_path: str | Path, plan: Plan | str | Path | None = None, out_dir:
         from runtime.report import ReportError, write_report
 
         try:
-            paths = write_report(the_plan, ticks, out_dir, video=video, note=_note(bag_path, problems),
-                                 run_info=run_info)
+            video_path, keyframes = _preview(the_plan, ticks, flight, Path(out_dir), video)
+            paths = write_report(the_plan, ticks, out_dir, video=video, preview=video_path, keyframes=keyframes,
+                                 note=_note(bag_path, problems), run_info=run_info)
         except ReportError as err:
             msg = f'{bag_path}: report failed: {err}'
             raise ReplayError(msg) from None
@@ -241,6 +242,25 @@ def replay(bag_path: str | Path, plan: Plan | str | Path | None = None, out_dir:
     wall_s = time.perf_counter() - wall0
     return ReplayResult(the_plan, ticks, summary, problems, flight.skipped_messages, flight.skipped_bytes, shot_s,
                         wall_s, Path(out_dir) if out_dir is not None else None, rerun)
+
+
+def _preview(plan: Plan, ticks: list[Tick], flight: Flight, out_dir: Path,
+             video: bool) -> tuple[Path | None, list[tuple[str, float, Path]]]:
+    """Preview video and key frames from the recorded cine frames, decoded one at a time."""
+    from runtime.report import ReportError
+    from runtime.report.video import PreviewRecorder, ViewAt
+
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        msg = f'cannot create report folder {str(out_dir)!r}: {exc.strerror}'
+        raise ReportError(msg) from None
+    rec = PreviewRecorder(plan, out_dir, fps=1.0 / plan.controller.dt_s, video=video)
+    for i, tk in enumerate(ticks):
+        frame = flight.frame(i, 'cine')
+        if frame is not None:
+            rec(ViewAt(tk.t_s, tk.segment, frame, tk.vehicle, tk.targets_true or tk.targets_est))
+    return rec.close(), list(rec.keyframes.paths)
 
 
 def _note(bag_path: str | Path, problems: Sequence[str]) -> str:

@@ -11,8 +11,8 @@ from __future__ import annotations
 import math
 import shutil
 import tempfile
-from collections.abc import Iterable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any, Literal
 
@@ -163,6 +163,11 @@ class Flight:
     #: Messages read per topic.
     counts: dict[str, int] = field(default_factory=dict)
     recovered: Recovered | None = None
+    _decode: Callable[[int, str], CameraFrame | None] | None = field(default=None, repr=False)
+
+    def frame(self, index: int, camera: str) -> CameraFrame | None:
+        """The frame of ``camera`` ('cine', 'perception') at tick ``index``, decoded now (``lazy_frames``)."""
+        return self._decode(index, camera) if self._decode is not None else None
 
 
 class _Series:
@@ -245,13 +250,15 @@ def open_reader(path: Path, problems: list[str]) -> tuple[AnyReader, Path, Recov
 
 def read_flight(path: str | Path, topic_map: TopicMap | None = None, dt_s: float | None = None,
                 frames: bool | Iterable[str] = True,
-                initial_lens: tuple[float, float, float] | None = None) -> Flight:
+                initial_lens: tuple[float, float, float] | None = None, lazy_frames: bool = False) -> Flight:
     """Read the flight in the bag at ``path`` as Ticks (see module doc).
 
     ``dt_s`` spaces the ticks of a bag with no /sequence or /mpc/status (foreign bags; default
     0.1 s); ``initial_lens`` (f m, F m, A) stands in for a bag with no lens topic; ``frames``
     False skips the images (faster when only the states are scored), or names the cameras
-    whose images to read ('cine', 'perception').
+    whose images to read ('cine', 'perception').  With ``lazy_frames`` the ticks carry no
+    frames and :meth:`Flight.frame` decodes one when asked, so a long take never sits
+    decoded in memory at once.
     """
     path = Path(path)
     cameras = ({'cine', 'perception'} if frames is True else set() if frames is False else set(frames))
@@ -259,7 +266,7 @@ def read_flight(path: str | Path, topic_map: TopicMap | None = None, dt_s: float
     problems: list[str] = []
     reader, _target, recovered, tmp = open_reader(path, problems)
     try:
-        return _read(reader, path, tmap, dt_s, cameras, initial_lens, problems, recovered)
+        return _read(reader, path, tmap, dt_s, cameras, initial_lens, problems, recovered, lazy_frames)
     finally:
         reader.close()
         if tmp is not None:
@@ -268,7 +275,7 @@ def read_flight(path: str | Path, topic_map: TopicMap | None = None, dt_s: float
 
 def _read(reader: AnyReader, path: Path, tmap: TopicMap, dt_s: float | None, cameras: set[str],
           initial_lens: tuple[float, float, float] | None, problems: list[str],
-          recovered: Recovered | None) -> Flight:
+          recovered: Recovered | None, lazy_frames: bool) -> Flight:
     roles = {role: tmap.topic(role) for role in DEFAULT_TOPICS}
     by_topic = {c.topic: c for c in reader.connections}
     wanted: dict[str, list[str]] = {}
@@ -308,10 +315,18 @@ def _read(reader: AnyReader, path: Path, tmap: TopicMap, dt_s: float | None, cam
     counts = {roles[r]: len(s) for r, s in series.items() if len(s)}
     script = series['script'].msgs[0].data if len(series['script']) else ''
     plan_json = series['plan'].msgs[0].data if len(series['plan']) else ''
-    ticks, t0_ns = _ticks(series, tmap, dt_s, initial_lens, problems, path, roles)
+    ticks, t0_ns, refs = _ticks(series, tmap, dt_s, initial_lens, problems, path, roles)
+
+    def decode(index: int, camera: str) -> CameraFrame | None:
+        ref = refs[index].get(camera)
+        return _decode_frame(series, camera, *ref, t0_ns, problems) if ref is not None else None
+
+    if not lazy_frames:
+        ticks = [replace(tk, cine_frame=decode(i, 'cine'), perception_frame=decode(i, 'perception'))
+                 if refs[i] else tk for i, tk in enumerate(ticks)]
     return Flight(path=path, ticks=ticks, script_text=script, plan_json=plan_json, t0_ns=t0_ns, problems=problems,
                   skipped_messages=skipped, skipped_bytes=recovered.bytes_skipped if recovered else 0, counts=counts,
-                  recovered=recovered)
+                  recovered=recovered, _decode=decode if lazy_frames else None)
 
 
 def _vehicle_pose(odom: Any, tmap: TopicMap) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -408,12 +423,12 @@ def _tick_stamps(series: dict[str, _Series], dt_s: float) -> tuple[np.ndarray, s
 
 def _ticks(series: dict[str, _Series], tmap: TopicMap, dt_s: float | None,
            initial_lens: tuple[float, float, float] | None, problems: list[str], path: Path,
-           roles: dict[str, str]) -> tuple[list[Tick], int]:
+           roles: dict[str, str]) -> tuple[list[Tick], int, list[dict[str, _FrameRef]]]:
     dt = dt_s or 0.1
     stamps, clock = _tick_stamps(series, dt)
     if not len(stamps):
         problems.append(f'{path}: no odometry on {roles["odom"]} and no /sequence: nothing to replay')
-        return [], 0
+        return [], 0, []
     if len(series['plan']):
         t0_ns = int(series['plan'].stamps[0])
     else:
@@ -425,7 +440,7 @@ def _ticks(series: dict[str, _Series], tmap: TopicMap, dt_s: float | None,
         tol = max(1, int(np.min(np.diff(series['sequence'].stamps))) // 2)
     if not len(series['odom']):
         problems.append(f'{path}: topic {roles["odom"]} missing: vehicle states unknown, ticks dropped')
-        return [], t0_ns
+        return [], t0_ns, []
     if not len(series['lens']):
         where = (f'f={initial_lens[0] * 1e3:g} mm, F={initial_lens[1]:g} m, A=f/{initial_lens[2]:g}'
                  if initial_lens else "the plan's start values")
@@ -441,6 +456,7 @@ def _ticks(series: dict[str, _Series], tmap: TopicMap, dt_s: float | None,
                         [-math.sin(tmap.camera_pitch_rad), 0.0, math.cos(tmap.camera_pitch_rad)]])
     odom_tol = max(tol, round(0.5 * dt * 1e9))
     ticks: list[Tick] = []
+    refs: list[dict[str, _FrameRef]] = []
     dropped = 0
     for stamp_ns in (int(s) for s in stamps):
         odom = series['odom'].nearest(stamp_ns, odom_tol)
@@ -481,42 +497,66 @@ def _ticks(series: dict[str, _Series], tmap: TopicMap, dt_s: float | None,
                                  p + R_wc @ m.xyz(mount.translation))
             else:
                 poses[camera] = (R_wc, p)
-        cine = _frame(series, 'cine', stamp_ns, frame_tol, t0_ns, *poses['cine'])
-        perc = _frame(series, 'perception', stamp_ns, frame_tol, t0_ns, *poses['perception'])
+        found = {}
+        for camera in ('cine', 'perception'):
+            j = _nearest_image(series, camera, stamp_ns, frame_tol)
+            if j is not None:
+                found[camera] = (j, *poses[camera])
+        refs.append(found)
         ticks.append(Tick(
             t_s=t_s, segment=seq.name if seq is not None else '', vehicle=vehicle,
             targets_true=m.targets_of(truth) if truth is not None else (),
             targets_est=m.targets_of(est) if est is not None else (),
             solve=solve, detections=m.detections_of(dets) if dets is not None else (),
-            cine_frame=cine, perception_frame=perc,
             setpoints=m.setpoints_of(sps, t0_ns) if sps is not None else (),
             lost_targets=tuple(getattr(est, 'lost', ())) if est is not None else (),
         ))
     if dropped:
         problems.append(f'{path}: {dropped} of {len(stamps)} ticks dropped: no odometry on {roles["odom"]} near them')
-    return ticks, t0_ns
+    return ticks, t0_ns, refs
 
 
-def _frame(series: dict[str, _Series], camera: str, stamp_ns: int, tol_ns: int, t0_ns: int, R_wc: np.ndarray,
-           p_world: np.ndarray) -> CameraFrame | None:
-    """The camera's image nearest the tick, with its depth and K, at camera pose ``R_wc``, ``p_world``."""
-    color_role, depth_role, info_role = ((('cine_image', 'cine_depth', 'cine_info')) if camera == 'cine'
-                                         else ('perception_color', 'perception_depth', 'perception_info'))
-    images = series[color_role]
+#: Where a tick's image is: its index in the camera's image series and the camera pose (R_wc, p_world).
+_FrameRef = tuple[int, np.ndarray, np.ndarray]
+
+
+def _roles_of(camera: str) -> tuple[str, str, str]:
+    return (('cine_image', 'cine_depth', 'cine_info') if camera == 'cine'
+            else ('perception_color', 'perception_depth', 'perception_info'))
+
+
+def _nearest_image(series: dict[str, _Series], camera: str, stamp_ns: int, tol_ns: int) -> int | None:
+    """Index of the camera's image nearest the tick within ``tol_ns``."""
+    images = series[_roles_of(camera)[0]]
     if not len(images):
         return None
     i = int(np.searchsorted(images.stamps, stamp_ns))
     cands = [j for j in (i - 1, i) if 0 <= j < len(images) and abs(int(images.stamps[j]) - stamp_ns) <= tol_ns]
-    if not cands:
-        return None
-    j = min(cands, key=lambda k: abs(int(images.stamps[k]) - stamp_ns))
+    return min(cands, key=lambda k: abs(int(images.stamps[k]) - stamp_ns)) if cands else None
+
+
+def _decode_frame(series: dict[str, _Series], camera: str, j: int, R_wc: np.ndarray, p_world: np.ndarray,
+                  t0_ns: int, problems: list[str]) -> CameraFrame | None:
+    """The camera's ``j``-th image with its depth and K, at camera pose ``R_wc``, ``p_world``."""
+    color_role, depth_role, info_role = _roles_of(camera)
+    images = series[color_role]
     img_ns = int(images.stamps[j])
+    def once(line: str) -> None:
+        if line not in problems:
+            problems.append(line)
+
     try:
         rgb = m.rgb_of(images.msgs[j])
-        depth_msg = series[depth_role].nearest(img_ns, 1_000_000)
-        depth = m.depth_of(depth_msg) if depth_msg is not None else None
-    except BagError:
+    except BagError as err:
+        once(f'{color_role}: {err}; such frames skipped')
         return None
-    info = series[info_role].nearest(img_ns, tol_ns)
+    depth_msg = series[depth_role].nearest(img_ns, 1_000_000)
+    depth = None
+    if depth_msg is not None:
+        try:
+            depth = m.depth_of(depth_msg)
+        except BagError as err:
+            once(f'{depth_role}: {err}; frames kept without depth')
+    info = series[info_role].nearest(img_ns, 1_000_000_000)  # the closest calibration, if within a second
     K = m.K_of(info) if info is not None else np.full((3, 3), np.nan)
     return m.frame_of(rgb, depth, K, (img_ns - t0_ns) * 1e-9, camera, R_wc, p_world)

@@ -79,7 +79,7 @@ def _mount_tf() -> Any:
 
 
 def write_mavros_bag(path: Path, seconds: float = 6.0, odom_hz: float = 30.0, ned: bool = False,
-                     mount_tf: bool = False) -> Path:
+                     mount_tf: bool = False, depth_encoding: str = '16UC1') -> Path:
     """Odometry at 30 Hz flying north at 1 m/s, 2 m up, heading north; RGB-D frames at 15 Hz."""
     writer = Writer1(path)
     writer.open()
@@ -111,7 +111,7 @@ def write_mavros_bag(path: Path, seconds: float = 6.0, odom_hz: float = 30.0, ne
             depth = np.full((H, W), 1500, np.uint16)
             depth[0, 0] = 0
             put('color', ns, _image(ns, 'rgb8', rgb, 3 * W))
-            put('depth', ns, _image(ns, '16UC1', depth, 2 * W))
+            put('depth', ns, _image(ns, depth_encoding, depth, 2 * W))
             put('info', ns, _info(ns))
     writer.close()
     return path
@@ -210,3 +210,12 @@ def test_bag_info_of_a_foreign_ros1_bag(mavros_bag: Path) -> None:
     lines = bag_info(mavros_bag).splitlines()
     assert 'format:   ROS 1' in lines and 'script:   (none stored)' in lines
     assert ['/mavros/local_position/odom', '180', 'nav_msgs/msg/Odometry'] in [line.split() for line in lines]
+
+
+def test_depth_in_an_unknown_encoding_keeps_the_colour_and_says_so(tmp_path: Path) -> None:
+    bag = write_mavros_bag(tmp_path / 'rgb16.bag', seconds=0.5, depth_encoding='8UC1')
+    flight = read_flight(bag, TopicMap.parse(['preset=mavros-realsense']), dt_s=0.3)
+    frame = flight.ticks[0].perception_frame
+    assert frame is not None and frame.depth_m is None
+    assert ("perception_depth: depth encoding '8UC1' is not supported (32FC1 in m, 16UC1 in mm); "
+            'frames kept without depth') in flight.problems

@@ -53,6 +53,11 @@ def test_replay_writes_report_and_summary(recorded: Path, tmp_path: Path) -> Non
     summary = json.loads((tmp_path / 'out' / 'summary.json').read_text())
     assert (tmp_path / 'out' / 'report.html').exists()
     assert summary['run']['ticks'] == 50 and res.summary == summary
+    # Key frames come from the recorded cine frames: 5, 50 and 95 % of the 12 s cowboy shot (the 15 s flight
+    # ends before 5 % of the zoom, at 15 s).
+    assert sorted(p.name for p in (tmp_path / 'out').glob('keyframe_*.png')) == [
+        'keyframe_01_cowboy-shot_0000.6s.png', 'keyframe_01_cowboy-shot_0006.0s.png',
+        'keyframe_01_cowboy-shot_0011.4s.png']
 
 
 def test_ros1_export_replays_to_the_same_metrics(recorded: Path, tmp_path: Path, plan: Plan,
@@ -121,7 +126,7 @@ def test_perception_rerun_on_recorded_frames_finds_the_actor(dry: Path) -> None:
     res = replay(bag, report=False, perception=True)
     errors = [float(np.linalg.norm(t.targets_est[0].p_world - t.targets_true[0].p_world))
               for t in res.ticks if t.targets_est]
-    assert len(errors) == 15 and [len(t.detections) for t in res.ticks] == [1] * 15
+    assert len(errors) == 15 and [len(t.detections) for t in res.ticks] == [1] * 15  # one box in every frame
     assert float(np.median(errors)) < 0.2  # the actor is 12 m away; the tracker lands within 20 cm
 
 
