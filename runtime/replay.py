@@ -191,7 +191,7 @@ def replay(bag_path: str | Path, plan: Plan | str | Path | None = None, out_dir:
     except BagError as err:
         raise ReplayError(str(err)) from None
     the_plan = _plan_of(given, flight)
-    problems = list(flight.problems)
+    problems = flight.problems  # the same list: frames decoded later add their lines to it
     ticks = _complete(the_plan, flight.ticks)
     if not ticks:
         msg = f'{bag_path}: nothing to replay: ' + ('; '.join(problems) if problems else 'no ticks')

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import shutil
+import struct
 import tempfile
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field, replace
@@ -163,6 +164,8 @@ class Flight:
     #: Messages read per topic.
     counts: dict[str, int] = field(default_factory=dict)
     recovered: Recovered | None = None
+    #: False when reading stopped at damage before the end of the bag.
+    read_to_end: bool = True
     _decode: Callable[[int, str], CameraFrame | None] | None = field(default=None, repr=False)
 
     def frame(self, index: int, camera: str) -> CameraFrame | None:
@@ -266,11 +269,36 @@ def read_flight(path: str | Path, topic_map: TopicMap | None = None, dt_s: float
     problems: list[str] = []
     reader, _target, recovered, tmp = open_reader(path, problems)
     try:
-        return _read(reader, path, tmap, dt_s, cameras, initial_lens, problems, recovered, lazy_frames)
+        flight = _read(reader, path, tmap, dt_s, cameras, initial_lens, problems, recovered, lazy_frames)
     finally:
         reader.close()
         if tmp is not None:
             shutil.rmtree(tmp, ignore_errors=True)
+    if flight.read_to_end or recovered is not None or _is_ros1(path):
+        return flight
+    # Damage inside a closed MCAP (a corrupt chunk): salvage every readable chunk around it.
+    tmp = Path(tempfile.mkdtemp(prefix='shotlang-recovered-'))
+    try:
+        try:
+            rec = recover(path, tmp / 'bag')
+        except BagError as err:
+            flight.problems.append(f'{path}: salvage after the damage failed: {err}')
+            return flight
+        problems = [p for p in flight.problems if 'reading stopped early' not in p]
+        problems.append(f'{path}: damaged inside: {rec.chunks_skipped} corrupt chunk(s) skipped, '
+                        f'{rec.bytes_skipped} of {rec.bytes_total} bytes unusable; {rec.messages} messages read')
+        reader = AnyReader([rec.path], default_typestore=typestore())
+        reader.open()
+        try:
+            return _read(reader, path, tmap, dt_s, cameras, initial_lens, problems, rec, lazy_frames)
+        finally:
+            reader.close()
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+
+
+def _is_ros1(path: Path) -> bool:
+    return path.is_file() and path.suffix == '.bag'
 
 
 def _read(reader: AnyReader, path: Path, tmap: TopicMap, dt_s: float | None, cameras: set[str],
@@ -296,19 +324,21 @@ def _read(reader: AnyReader, path: Path, tmap: TopicMap, dt_s: float | None, cam
     conns = [c for c in reader.connections if c.topic in wanted]
     raw: dict[str, list[tuple[int, Any]]] = {role: [] for role in DEFAULT_TOPICS}
     skipped = 0
+    read_to_end = True
     bad: dict[str, str] = {}
     try:
         for conn, log_ns, data in (reader.messages(connections=conns) if conns else ()):  # () would read all
             try:
                 msg = reader.deserialize(data, conn.msgtype)
-            except (AnyReaderError, SerdeError, ValueError, IndexError, KeyError, AssertionError) as err:
+            except (AnyReaderError, SerdeError, ValueError, IndexError, KeyError, AssertionError, struct.error) as err:
                 skipped += 1
                 bad.setdefault(conn.topic, str(err) or type(err).__name__)
                 continue
             for role in wanted[conn.topic]:
                 raw[role].append((_header_stamp(msg, log_ns), msg))
-    except (AnyReaderError, Reader1Error, Reader2Error, SerdeError, ValueError, OSError) as err:
+    except Exception as err:  # noqa: BLE001 - damage can surface from any decoder; keep what was read
         problems.append(f'{path}: reading stopped early: {err}')
+        read_to_end = False
     for topic, first in bad.items():
         problems.append(f'{path}: topic {topic}: unreadable messages skipped ({first})')
     series = {role: _Series(items) for role, items in raw.items()}
@@ -326,7 +356,7 @@ def _read(reader: AnyReader, path: Path, tmap: TopicMap, dt_s: float | None, cam
                  if refs[i] else tk for i, tk in enumerate(ticks)]
     return Flight(path=path, ticks=ticks, script_text=script, plan_json=plan_json, t0_ns=t0_ns, problems=problems,
                   skipped_messages=skipped, skipped_bytes=recovered.bytes_skipped if recovered else 0, counts=counts,
-                  recovered=recovered, _decode=decode if lazy_frames else None)
+                  recovered=recovered, read_to_end=read_to_end, _decode=decode if lazy_frames else None)
 
 
 def _vehicle_pose(odom: Any, tmap: TopicMap) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -36,6 +36,8 @@ class Recovered:
     reason: str
     #: Capture time of the last message salvaged (ns), 0 when nothing was.
     last_stamp_ns: int
+    #: Chunks whose content was corrupt (skipped whole; the records after them were kept).
+    chunks_skipped: int = 0
 
 
 class _Salvage:
@@ -49,6 +51,8 @@ class _Salvage:
         self.last_stamp_ns = 0
         #: File offset up to which every record was complete.
         self.good_end = 0
+        self.chunks_skipped = 0
+        self.bytes_corrupt = 0
 
     def schema(self, sid: int, name: str, text: str) -> None:
         self.schemas[sid] = (name, text)
@@ -119,8 +123,18 @@ def _records(data: Any, out: _Salvage, start: int, top: bool) -> None:
             uncompressed_size, crc = _u64(data, body + 16), _u32(data, body + 24)
             compression, o = _string(data, body + 28, end)
             compressed_size = _u64(data, o)
-            raw = decompress(bytes(data[o + 8:o + 8 + compressed_size]), compression, uncompressed_size, crc)
-            _records(raw, out, 0, top=False)
+            try:
+                raw = decompress(bytes(data[o + 8:o + 8 + compressed_size]), compression, uncompressed_size, crc)
+                inner = _Salvage(out.writer)
+                inner.schemas, inner.conns = dict(out.schemas), out.conns
+                _records(raw, inner, 0, top=False)
+            except Exception:  # noqa: BLE001 - any decoder's error means the same: this chunk is lost, go on
+                out.chunks_skipped += 1
+                out.bytes_corrupt += end - pos
+            else:
+                out.schemas.update(inner.schemas)
+                out.messages += inner.messages
+                out.last_stamp_ns = max(out.last_stamp_ns, inner.last_stamp_ns)
         elif op in (0x0F, 0x02) and top:  # data end / footer: everything before is data
             out.good_end = pos
             return
@@ -155,7 +169,8 @@ def _salvage_mcap(storage: Path, dst: Path) -> Recovered:
         shutil.rmtree(dst, ignore_errors=True)
         msg = f'{storage}: nothing recoverable ({reason or "no channels"})'
         raise BagError(msg)
-    return Recovered(dst, out.messages, total, total - out.good_end, reason, out.last_stamp_ns)
+    return Recovered(dst, out.messages, total, total - out.good_end + out.bytes_corrupt, reason, out.last_stamp_ns,
+                     out.chunks_skipped)
 
 
 def recover(path: str | Path, out: str | Path | None = None) -> Recovered:

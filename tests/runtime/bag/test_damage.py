@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -187,3 +188,17 @@ def test_topic_of_an_unexpected_type_is_skipped_with_a_line(tmp_path: Path, plan
     with pytest.raises(ReplayError, match="/drone/odom has type 'geometry_msgs/msg/PoseStamped', expected "
                                           "nav_msgs/msg/Odometry for odom; skipped"):
         replay(bag, plan, report=False)
+
+
+def test_corrupt_chunk_in_a_closed_bag_is_skipped_and_the_rest_replays(recorded: Path, tmp_path: Path) -> None:
+    bad = tmp_path / 'bad'
+    shutil.copytree(recorded, bad)
+    mcap = bad / 'flight.mcap'
+    data = bytearray(mcap.read_bytes())
+    middle = len(data) // 2
+    data[middle:middle + 64] = bytes(64)  # zeros inside a compressed chunk: it no longer decodes
+    mcap.write_bytes(bytes(data))
+    res = replay(bad, report=False)
+    assert 47 <= len(res.ticks) <= 49  # one tick per chunk: the corrupt one (and its neighbours at most) lost
+    assert any('damaged inside: 1 corrupt chunk(s) skipped' in p for p in res.problems)
+    assert res.skipped_bytes > 0
