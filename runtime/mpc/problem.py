@@ -42,8 +42,8 @@ bounds (eq. inputConstraints); state bounds (eq. stateConstraints: geofence, spe
 ‖v‖ ≤ v_max, intrinsic ranges, gimbal pitch via R[2, 0] = −sin(pitch)); collision
 (eq. collisionConstraints) ‖p − p_t‖ ≥ d_min from every target centre and, horizontally,
 d_min + radius from every obstacle axis (always, for every target and obstacle: d_min is a
-safety bound of C), and at step N that distance plus the braking distance from the relative
-speed s, ΔT·s + s²/(2 a_max), so that the drone can still stop after the horizon (without it a
+safety bound of C), and at step N that distance plus the braking distance from the closing
+speed s (relative velocity towards the object), ΔT·s + s²/(2 a_max), so that the drone can still stop after the horizon (without it a
 short horizon steers into a constraint it can no longer satisfy one tick later); occlusion
 (eq. occ): for a pair (i, j) whose boxes at k_0 overlap vertically with i fully left of j, box
 i's right edge stays left of box j's left edge, a linear inequality in pixels (normalised by
@@ -270,10 +270,15 @@ def _stage_cost(plan: Plan, seg: Segment, x: Any, t: Any, tp: dict[str, Any], tR
     return {'dof': j_dof, 'im': j_im, 'p': j_p, 'f': j_f}
 
 
-def _braking_margin(v_rel: Any, dt: float, drone: Any) -> Any:
-    """Distance (m) needed to stop from relative velocity ``v_rel``: one step of travel plus s²/(2 a_max)."""
-    speed = ca.sqrt(ca.dot(v_rel, v_rel) + 1e-4)
-    return dt * speed + speed * speed / (2.0 * drone.acceleration_max_m_s2)
+def _braking_margin(v_rel: Any, away: Any, dt: float, drone: Any) -> Any:
+    """Distance (m) needed to stop the approach: one step of travel plus s²/(2 a_max).
+
+    s is the closing speed, the part of the relative velocity ``v_rel`` against ``away`` (the
+    vector from the object to the drone), smoothly clipped at 0: flying past is not approaching.
+    """
+    closing = -ca.dot(v_rel, away) / ca.sqrt(ca.dot(away, away) + 1e-6)
+    s = 0.5 * (closing + ca.sqrt(closing * closing + 1e-4))
+    return dt * s + s * s / (2.0 * drone.acceleration_max_m_s2)
 
 
 def input_scale(plan: Plan) -> np.ndarray:
@@ -376,13 +381,13 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
                 d = p - tp[tgt.name]
                 radius = dmin
                 if k == N:
-                    radius = dmin + _braking_margin(v - (tp[tgt.name] - prev_tp[tgt.name]) / dt, dt, drone)
+                    radius = dmin + _braking_margin(v - (tp[tgt.name] - prev_tp[tgt.name]) / dt, d, dt, drone)
                 add(ca.dot(d, d) / radius**2, 1.0, np.inf, False)
             for obs in plan.obstacles:
                 d = p[0:2] - ca.DM(obs.position_world[0:2])
                 radius = dmin + obs.radius_m
                 if k == N:
-                    radius = radius + _braking_margin(v, dt, drone)
+                    radius = radius + _braking_margin(ca.vertcat(v[0], v[1], 0.0), ca.vertcat(d, 0.0), dt, drone)
                 add(ca.dot(d, d) / radius**2, 1.0, np.inf, False)
             if pairs:
                 K = optics.calibration_matrix(cam, x[dyn.FOCAL])
