@@ -248,7 +248,7 @@ def _preview(plan: Plan, ticks: list[Tick], flight: Flight, out_dir: Path,
              video: bool) -> tuple[Path | None, list[tuple[str, float, Path]]]:
     """Preview video and key frames from the recorded cine frames, decoded one at a time."""
     from runtime.report import ReportError
-    from runtime.report.video import PreviewRecorder, ViewAt
+    from runtime.report.video import KeyFrames, PreviewRecorder, ViewAt
 
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
@@ -256,10 +256,17 @@ def _preview(plan: Plan, ticks: list[Tick], flight: Flight, out_dir: Path,
         msg = f'cannot create report folder {str(out_dir)!r}: {exc.strerror}'
         raise ReportError(msg) from None
     rec = PreviewRecorder(plan, out_dir, fps=1.0 / plan.controller.dt_s, video=video)
+    # Without a video only the key frames need a frame: the first one at or after each key-frame time.
+    due = sorted(s.t0_s + f * s.duration_s for s in plan.segments for f in KeyFrames.FRACTIONS)
     for i, tk in enumerate(ticks):
+        if not video:
+            if not due or tk.t_s + 1e-9 < due[0]:
+                continue
         frame = flight.frame(i, 'cine')
         if frame is not None:
             rec(ViewAt(tk.t_s, tk.segment, frame, tk.vehicle, tk.targets_true or tk.targets_est))
+            while due and tk.t_s + 1e-9 >= due[0]:
+                due.pop(0)
     return rec.close(), list(rec.keyframes.paths)
 
 
