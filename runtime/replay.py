@@ -82,8 +82,11 @@ def _plan_of(plan: Plan | None, flight: Flight) -> Plan:
         raise ReplayError(msg) from None
 
 
-def _complete(plan: Plan, ticks: list[Tick]) -> list[Tick]:
-    """Fill what a foreign bag lacks: the sequence name from plan time, a fixed lens at the plan's start values."""
+def _complete(plan: Plan, ticks: list[Tick], relabel: bool = False) -> list[Tick]:
+    """Fill what a foreign bag lacks: the sequence name from plan time, a fixed lens at the plan's start values.
+
+    ``relabel`` names every tick's sequence from the plan (scoring against a script other than the flown one).
+    """
     cam = plan.camera
     out = []
     for tk in ticks:
@@ -91,7 +94,7 @@ def _complete(plan: Plan, ticks: list[Tick]) -> list[Tick]:
         if math.isnan(v.focal_length_m):
             v = replace(v, focal_length_m=cam.focal_length_m.initial, focus_distance_m=cam.focus_distance_m.initial,
                         aperture_fnum=cam.aperture_fnum.initial)
-        seg = tk.segment or (plan.segment_at(tk.t_s).name if plan.segments else '')
+        seg = tk.segment if tk.segment and not relabel else (plan.segment_at(tk.t_s).name if plan.segments else '')
         if v is not tk.vehicle or seg != tk.segment:
             tk = replace(tk, vehicle=v, segment=seg)
         out.append(tk)
@@ -192,7 +195,7 @@ def replay(bag_path: str | Path, plan: Plan | str | Path | None = None, out_dir:
         raise ReplayError(str(err)) from None
     the_plan = _plan_of(given, flight)
     problems = flight.problems  # the same list: frames decoded later add their lines to it
-    ticks = _complete(the_plan, flight.ticks)
+    ticks = _complete(the_plan, flight.ticks, relabel=given is not None)
     if not ticks:
         msg = f'{bag_path}: nothing to replay: ' + ('; '.join(problems) if problems else 'no ticks')
         raise ReplayError(msg)

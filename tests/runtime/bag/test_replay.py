@@ -161,3 +161,11 @@ def test_cli_bag_recover_reports_what_it_salvaged(recorded: Path, tmp_path: Path
     assert bag_main(['recover', str(cut), str(tmp_path / 'fixed')]) == 0
     out = capsys.readouterr().out
     assert out.startswith(f'{tmp_path / "fixed"}: ') and 'messages recovered' in out and 'truncated record' in out
+
+
+def test_replay_against_another_script_names_sequences_from_that_script(recorded: Path) -> None:
+    from tests.plans import cowboy_shot_plan
+
+    res = replay(recorded, cowboy_shot_plan(duration_s=20.0), report=False)
+    assert {t.segment for t in res.ticks} == {'cowboy-shot'}  # the flown plan switched to 'dolly-zoom' at 12 s
+    assert res.summary is not None and [s['ticks'] for s in res.summary['sequences']] == [50]
