@@ -23,8 +23,30 @@ Use::
   when the loop must hold.
 - ``update.measurements``: the measured centre that corrected each target at this update.
 
+How a frame becomes an estimate (paper §VI):
+
+1. ``detection``: boxes of the scripted classes (``SimColorDetector`` for the simulator's
+   frames, ``HogPersonDetector`` for real footage, ``YoloOnnxDetector`` for a user's model).
+2. ``depth``: ρ = median over the box's rows of each row's minimum valid depth (eq. depth);
+   the centre pixel and depth are the box centre and ρ corrected by the class's body model
+   (``body``) placed at the target's current heading: the plan tracks the centre of the
+   target's box, while ρ is the nearest surface (a plane's near wing, a person's chest) and
+   the box is what is visible (cut by the image border, extended by a wing).  Then
+   p = ρ K⁻¹ [u v 1]ᵀ with the K of the frame's camera, to the world with the frame's pose.
+   The measurement's covariance is long along the ray and grows with the heading's
+   uncertainty.
+3. ``association``: squared Mahalanobis gate (χ², 3 dof, 99.9 %) and
+   ``scipy.optimize.linear_sum_assignment`` per frame; a track that no detection fits takes
+   one in a wider gate as a manoeuvre (its velocity uncertainty is reopened).
+4. ``estimation``: one filterpy constant-velocity Kalman filter per target with white-noise
+   accelerations (2 m/s² moving, 0.05 m/s² static); orientation from the velocity
+   (r1 = v, r2 = v × g, r3 = r1 × r2: a right-handed FLU frame; the paper's r2 × r1 points
+   down), with speed hysteresis and the script's heading t_R until the target moves.
+
 Tracks start at the scene's start positions when the plan has them (simulated scenes), else
-from the first detections of their class.
+from the first detections of their class (left to right when two share a class).  A LOST
+track is picked up again by a detection of its class within ``reacquire_radius_m`` plus the
+distance it could have flown at its last speed.
 """
 
 from runtime.perception.association import GATE_CHI2_3D, Assignment, assign

@@ -118,6 +118,9 @@ class ExpectedView:
     centre_u_px: float
     centre_v_px: float
     centre_depth_m: float
+    #: Size (px) of the box clipped to the image.
+    box_w_px: float = 0.0
+    box_h_px: float = 0.0
 
 
 def expected_view(spec: TargetSpec, p_world: Array, R_wt: Array, K: Array, p_cam_world: Array,
@@ -148,4 +151,4 @@ def expected_view(spec: TargetSpec, p_world: Array, R_wt: Array, K: Array, p_cam
     row_min = np.full(bands, np.inf)
     np.minimum.at(row_min, idx, zi)
     rho = float(np.median(row_min[np.isfinite(row_min)]))
-    return ExpectedView(0.5 * (u0 + u1), 0.5 * (v0 + v1), rho, uc, vc, zc)
+    return ExpectedView(0.5 * (u0 + u1), 0.5 * (v0 + v1), rho, uc, vc, zc, u1 - u0, v1 - v0)

@@ -44,6 +44,10 @@ class DepthSettings:
     depth_std_per_m: float = 0.01
     #: Standard deviation of the body model's surface-to-centre offset, as a fraction of it.
     offset_std_fraction: float = 0.3
+    #: Without valid depth (beyond the depth camera's range, no depth image), range the target
+    #: by its apparent size instead, with this relative uncertainty of its size.
+    range_from_size: bool = True
+    size_std_fraction: float = 0.15
     #: Smallest number of rows with a valid depth for ρ to be trusted.
     min_valid_rows: int = 3
 
@@ -55,7 +59,7 @@ class Measurement:
     detection: Detection
     u_px: float
     v_px: float
-    #: ρ: optical depth of the visible surface (m).
+    #: ρ: optical depth of the visible surface (m); NaN when ranged by the target's size.
     depth_m: float
     p_world: Array
     covariance_world: Array
@@ -116,14 +120,13 @@ def measure(frame: CameraFrame, det: Detection, spec: TargetSpec,
     expected ρ).  How much these corrections change when the heading is off by ±``yaw_std_rad``
     is added to the measurement's uncertainty (a plane's near wing moves metres as it turns).
     """
-    if frame.depth_m is None:
-        return None
-    rho = box_depth_m(frame.depth_m, det, settings.depth_min_m, settings.depth_max_m, settings.min_valid_rows)
+    rho = None if frame.depth_m is None else box_depth_m(
+        frame.depth_m, det, settings.depth_min_m, settings.depth_max_m, settings.min_valid_rows)
+    R = yaw_rotation(spec.heading_rad) if R_wt is None else np.asarray(R_wt, dtype=float)
     if rho is None:
-        return None
+        return measure_from_size(frame, det, spec, settings, R) if settings.range_from_size else None
     h, w = frame.rgb.shape[:2]
     K = np.asarray(frame.K, dtype=float)
-    R = yaw_rotation(spec.heading_rad) if R_wt is None else np.asarray(R_wt, dtype=float)
     u_box = 0.5 * (float(np.clip(det.u_min_px, 0, w)) + float(np.clip(det.u_max_px, 0, w)))
     v_box = 0.5 * (float(np.clip(det.v_min_px, 0, h)) + float(np.clip(det.v_max_px, 0, h)))
     u, v = target_pixel(det, spec, K, rho, w, h)
@@ -160,3 +163,37 @@ def measure(frame: CameraFrame, det: Detection, spec: TargetSpec,
     R_wo = np.asarray(frame.R_wc, dtype=float) @ BODY_TO_OPTICAL.T
     cov = R_wo @ np.diag([sx**2, sy**2, sz**2]) @ R_wo.T
     return Measurement(det, u, v, rho, p_world, cov)
+
+
+def measure_from_size(frame: CameraFrame, det: Detection, spec: TargetSpec, settings: DepthSettings,
+                      R_wt: Array, iterations: int = 4) -> Measurement | None:
+    """The centre of a target seen without valid depth, ranged by its apparent height (m).
+
+    The box's height (px) against the body model's at the current guess: apparent size goes as
+    1/distance.  None when the image border cuts the box (its size says nothing then).
+    """
+    h, w = frame.rgb.shape[:2]
+    K = np.asarray(frame.K, dtype=float)
+    u0, v0 = float(np.clip(det.u_min_px, 0, w)), float(np.clip(det.v_min_px, 0, h))
+    u1, v1 = float(np.clip(det.u_max_px, 0, w)), float(np.clip(det.v_max_px, 0, h))
+    if min(u0, v0) <= BORDER_MARGIN_PX or u1 >= w - BORDER_MARGIN_PX or v1 >= h - BORDER_MARGIN_PX:
+        return None
+    box_h = v1 - v0
+    if box_h < 2.0:
+        return None
+    u_box, v_box = 0.5 * (u0 + u1), 0.5 * (v0 + v1)
+    u, v, z = u_box, v_box, K[1, 1] * spec.height_m / box_h
+    for _ in range(iterations):
+        guess = np.asarray(back_project(u, v, z, K, frame.p_world, frame.R_wc), dtype=float)
+        ev = expected_view(spec, guess, R_wt, K, frame.p_world, frame.R_wc, w, h)
+        if ev is None or ev.box_h_px <= 0.0:
+            return None
+        z *= ev.box_h_px / box_h
+        u, v = u_box + ev.centre_u_px - ev.box_u_px, v_box + ev.centre_v_px - ev.box_v_px
+    p_world = np.asarray(back_project(u, v, z, K, frame.p_world, frame.R_wc), dtype=float)
+    sigma_u = settings.pixel_std_px + settings.pixel_std_box_fraction * (u1 - u0)
+    sigma_v = settings.pixel_std_px + settings.pixel_std_box_fraction * box_h
+    sz = z * math.hypot(sigma_v / box_h, settings.size_std_fraction)
+    R_wo = np.asarray(frame.R_wc, dtype=float) @ BODY_TO_OPTICAL.T
+    cov = R_wo @ np.diag([(z * sigma_u / K[0, 0]) ** 2, (z * sigma_v / K[1, 1]) ** 2, sz**2]) @ R_wo.T
+    return Measurement(det, u, v, math.nan, p_world, cov)

@@ -151,13 +151,14 @@ class SimColorDetector:
 
     def _size_ok(self, frame: CameraFrame, cls: str, box: tuple[int, int, int, int], rho: float | None) -> bool:
         """True when the blob's size matches a target of ``cls`` at the blob's depth ``rho`` (m)."""
-        if frame.depth_m is None:
-            return True
-        if rho is None:
-            return False
         x, y, w, h = box
-        fx, fy = float(frame.K[0, 0]), float(frame.K[1, 1])
         H, W = frame.rgb.shape[:2]
+        if frame.depth_m is None or rho is None:
+            # Nothing to size it by (no depth, or beyond the depth camera's range): reject only
+            # what spans the image (a horizon band) or covers a large part of it.
+            spans = (x <= 1 and x + w >= W - 1) or (y <= 1 and y + h >= H - 1)
+            return not spans and w * h <= 0.25 * W * H
+        fx, fy = float(frame.K[0, 0]), float(frame.K[1, 1])
         r = self.settings.size_ratio_max
         for height_m, width_m in self._sizes[cls]:
             # The apparent width of a turning target lies between its width and its length: allow
@@ -207,15 +208,23 @@ class SimColorDetector:
         hue, sat, val = _hsv(frame.rgb)
         out: list[Detection] = []
         for cls in self.classes:
-            mask = self._mask(hue, sat, val, cls, frame.depth_m)
-            n, _, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
-            blobs = [tuple(int(v) for v in stats[k]) for k in range(1, n) if stats[k][4] >= self.settings.min_area_px]
-            for x, y, w, h, area, rho in self._merge(frame, cls, blobs):  # type: ignore[arg-type]
-                if not self._size_ok(frame, cls, (x, y, w, h), rho):
-                    continue
-                fill = area / float(w * h)
-                out.append(Detection(cls, min(1.0, 0.5 + 0.5 * fill), float(x), float(y), float(x + w),
-                                     float(y + h), frame.camera))
+            found = self._detect_class(frame, cls, self._mask(hue, sat, val, cls, frame.depth_m))
+            if not found and frame.depth_m is not None and _class_hsv(cls)[1] < self.settings.neutral_saturation:
+                # A white target beyond the depth camera's range has no depth either: colour alone.
+                found = self._detect_class(frame, cls, self._mask(hue, sat, val, cls, None))
+            out.extend(found)
+        return out
+
+    def _detect_class(self, frame: CameraFrame, cls: str, mask: NDArray[np.uint8]) -> list[Detection]:
+        n, _, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+        blobs = [tuple(int(v) for v in stats[k]) for k in range(1, n) if stats[k][4] >= self.settings.min_area_px]
+        out = []
+        for x, y, w, h, area, rho in self._merge(frame, cls, blobs):  # type: ignore[arg-type]
+            if not self._size_ok(frame, cls, (x, y, w, h), rho):
+                continue
+            fill = area / float(w * h)
+            out.append(Detection(cls, min(1.0, 0.5 + 0.5 * fill), float(x), float(y), float(x + w),
+                                 float(y + h), frame.camera))
         return out
 
 

@@ -11,7 +11,7 @@ import pytest
 from runtime.frame import CameraFrame, Detection
 from runtime.optics import calibration_matrix, project
 from runtime.state import yaw_rotation
-from runtime.perception import DepthSettings, box_depth_m, measure, target_pixel
+from runtime.perception import DepthSettings, SimColorDetector, box_depth_m, measure, target_pixel
 from tests.plans import person, sim_camera
 from tests.runtime.perception.synthetic import Body, look_at, render
 
@@ -106,6 +106,24 @@ def test_measurement_covariance_is_long_along_the_viewing_ray():
     assert abs(vecs[1, np.argmax(w)]) > 0.99
 
 
-def test_frame_without_depth_gives_no_measurement():
+def test_frame_without_depth_ranges_the_target_by_its_apparent_height():
+    cam = np.array([0.0, -10.0, 2.0])
+    frame = replace(render([Body('person', (0.0, 0.0, 0.9), 1.8, 0.5)], cam, look_at(cam, [0, 0, 0.9])), depth_m=None)
+    (det,) = SimColorDetector([person()]).detect(frame)
+    m = measure(frame, det, person(), R_wt=yaw_rotation(-math.pi / 2))
+    assert m is not None and math.isnan(m.depth_m)
+    assert np.linalg.norm(m.p_world - [0.0, 0.0, 0.9]) < 0.3
+    # 15 % of 10 m along the ray (the size is a weaker cue than depth).
+    assert math.sqrt(m.covariance_world[1, 1]) > 1.0
+
+
+def test_range_from_size_can_be_turned_off():
+    cam = np.array([0.0, -10.0, 2.0])
+    frame = replace(render([Body('person', (0.0, 0.0, 0.9), 1.8, 0.5)], cam, look_at(cam, [0, 0, 0.9])), depth_m=None)
+    (det,) = SimColorDetector([person()]).detect(frame)
+    assert measure(frame, det, person(), DepthSettings(range_from_size=False)) is None
+
+
+def test_a_box_cut_by_the_border_without_depth_gives_no_measurement():
     frame = CameraFrame(0.0, 'cine', np.zeros((10, 10, 3), np.uint8), None, np.eye(3), np.eye(3), np.zeros(3))
     assert measure(frame, _det(0, 0, 5, 5), person()) is None
