@@ -182,6 +182,13 @@ class Recorder:
         """Write every topic of one tick, then flush so the bag survives a crash right after."""
         if self._writer is None:
             self.open()
+        try:
+            self._write_tick(tick)
+        except OSError as err:
+            msg = f'{self.path}: writing the tick at t={tick.t_s:.3f} s failed: {err.strerror or err}'
+            raise BagError(msg) from None
+
+    def _write_tick(self, tick: Tick) -> None:
         plan = self.plan
         ns = self._stamp(tick.t_s)
         vehicle = tick.vehicle
