@@ -204,3 +204,18 @@ def test_chunk_compression_shrinks_the_bag_and_reads_back(tmp_path: Path, plan: 
     assert size['zstd'] < 0.8 * size['plain']
     back = read_flight(packed).ticks
     assert len(back) == 10 and np.array_equal(back[9].cine_frame.rgb, flight_ticks[9].cine_frame.rgb)  # type: ignore[union-attr]
+
+
+def test_a_failed_write_is_one_bag_error_naming_bag_and_tick(tmp_path: Path, plan: Plan, flight_ticks: list[Tick],
+                                                             monkeypatch: pytest.MonkeyPatch) -> None:
+    rec = Recorder(tmp_path / 'full', plan)
+    rec.open()
+
+    def disk_full(*_: object) -> None:
+        raise OSError(28, 'No space left on device')
+
+    monkeypatch.setattr(rec, '_write', disk_full)
+    with pytest.raises(BagError, match=r'full: writing the tick at t=0\.900 s failed: No space left on device'):
+        rec.write_tick(flight_ticks[3])
+    monkeypatch.undo()
+    rec.close()
