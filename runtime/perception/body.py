@@ -79,8 +79,8 @@ def _unit_samples(kind: str, n: int) -> Array:
     """Points on the unit box [-1, 1]³ faces or on the unit sphere."""
     if kind == 'box':
         g = np.linspace(-1.0, 1.0, n)
-        a, b = np.meshgrid(g, g, indexing='ij')
-        a, b = a.ravel(), b.ravel()
+        ga, gb = np.meshgrid(g, g, indexing='ij')
+        a, b = ga.ravel(), gb.ravel()
         one = np.ones_like(a)
         faces = [np.stack(p, axis=1) for s in (-1.0, 1.0)
                  for p in ((s * one, a, b), (a, s * one, b), (a, b, s * one))]

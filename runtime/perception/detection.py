@@ -84,8 +84,8 @@ def _hsv(rgb: NDArray[np.uint8]) -> tuple[NDArray[np.float32], NDArray[np.float3
     vmax = img.max(axis=2)
     ref = float(np.percentile(vmax, 99.0))
     gain = 1.0 / max(ref, 1e-3)
-    hsv = cv2.cvtColor(img, cv2.COLOR_RGB2HSV)
-    value = np.clip(hsv[..., 2] * gain, 0.0, 1.0)
+    hsv = np.asarray(cv2.cvtColor(img, cv2.COLOR_RGB2HSV), dtype=np.float32)
+    value = np.clip(hsv[..., 2] * np.float32(gain), 0.0, 1.0).astype(np.float32)
     return hsv[..., 0], hsv[..., 1], value
 
 
@@ -135,9 +135,8 @@ class SimColorDetector:
             dh = np.abs(hue - h0)
             dh = np.minimum(dh, 360.0 - dh)
             m = (dh <= s.hue_tol_deg) & (sat >= s.saturation_min_fraction * s0) & (val >= s.value_min)
-        out = m.astype(np.uint8) * 255
-        out = cv2.morphologyEx(out, cv2.MORPH_OPEN, self._kernel)
-        return cv2.morphologyEx(out, cv2.MORPH_CLOSE, self._kernel, iterations=2)
+        out = np.asarray(cv2.morphologyEx(m.astype(np.uint8) * 255, cv2.MORPH_OPEN, self._kernel), dtype=np.uint8)
+        return np.asarray(cv2.morphologyEx(out, cv2.MORPH_CLOSE, self._kernel, iterations=2), dtype=np.uint8)
 
     @staticmethod
     def _blob_depth_m(frame: CameraFrame, box: tuple[int, int, int, int]) -> float | None:
@@ -242,7 +241,7 @@ class HogPersonDetector:
                    'package): install opencv-contrib-python-headless')
             raise DetectorUnavailableError(msg)
         self._hog = cv2.HOGDescriptor()
-        self._hog.setSVMDetector(cv2.HOGDescriptor_getDefaultPeopleDetector())
+        self._hog.setSVMDetector(cv2.HOGDescriptor_getDefaultPeopleDetector())  # type: ignore[attr-defined]
         self.upscale = upscale
         self.win_stride_px = win_stride_px
         self.scale_step = scale_step

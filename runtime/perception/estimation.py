@@ -201,4 +201,4 @@ def point_world(state: TargetState, spec: TargetSpec, point: str) -> Array:
     except KeyError:
         msg = f'target {spec.name!r} has no point {point!r}; it has {sorted(spec.points)}'
         raise PerceptionError(msg) from None
-    return state.p_world + state.R_wt @ np.asarray(offset, dtype=float)
+    return np.asarray(state.p_world + state.R_wt @ np.asarray(offset, dtype=float), dtype=float)
