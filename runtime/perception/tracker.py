@@ -70,6 +70,29 @@ class TrackerSettings:
     #: Depth validity and measurement noise; None takes the range of the plan's depth camera.
     depth: DepthSettings | None = None
 
+    def validate(self) -> None:
+        """Raise PerceptionError naming the first setting out of its range."""
+        positive = ('lost_timeout_s', 'gate_chi2', 'manoeuvre_gate_chi2', 'prior_position_std_m',
+                    'initial_velocity_std_m_s')
+        for name in positive:
+            value = getattr(self, name)
+            if not value > 0.0:
+                msg = f'tracker setting {name} = {value!r} must be > 0'
+                raise PerceptionError(msg)
+        for name in ('reacquire_radius_m', 'acceleration_std_moving_m_s2', 'acceleration_std_static_m_s2',
+                     'heading_std_static_rad', 'heading_smoothing_s'):
+            value = getattr(self, name)
+            if not value >= 0.0:
+                msg = f'tracker setting {name} = {value!r} must be >= 0'
+                raise PerceptionError(msg)
+        if self.manoeuvre_gate_chi2 < self.gate_chi2:
+            msg = (f'tracker setting manoeuvre_gate_chi2 = {self.manoeuvre_gate_chi2!r} must be >= '
+                   f'gate_chi2 = {self.gate_chi2!r}')
+            raise PerceptionError(msg)
+        if not 0.0 <= self.speed_off_m_s <= self.speed_on_m_s:
+            msg = f'tracker setting speed_off_m_s = {self.speed_off_m_s!r} must be in [0, speed_on_m_s]'
+            raise PerceptionError(msg)
+
 
 @dataclass(frozen=True)
 class TrackerUpdate:
@@ -159,6 +182,7 @@ class Tracker:
     """Tracks every target of a plan from detections in RGB-D frames (paper §VI)."""
 
     def __init__(self, plan: Plan, settings: TrackerSettings = TrackerSettings()) -> None:
+        settings.validate()
         if settings.depth is None:
             dc = plan.depth_camera
             settings = replace(settings, depth=DepthSettings(depth_min_m=dc.depth_min_m, depth_max_m=dc.depth_max_m))
@@ -184,6 +208,11 @@ class Tracker:
             if self.settings.use_scene_prior:
                 self._start_from_scene(t_s)
         kept = tuple(d for d in detections if d.cls in self.classes)
+        if frame is not None:
+            for d in kept:
+                if d.camera != frame.camera:
+                    msg = f'a detection from the {d.camera!r} camera was given with a {frame.camera!r} frame'
+                    raise PerceptionError(msg)
         for track in self._tracks:
             if track.filter is not None and track.status is not TrackStatus.LOST:
                 track.filter.predict(t_s)

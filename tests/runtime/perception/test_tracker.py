@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from runtime.frame import Detection
-from runtime.perception import SimColorDetector, Tracker, TrackerSettings, TrackStatus, yaw_of
+from runtime.perception import PerceptionError, SimColorDetector, Tracker, TrackerSettings, TrackStatus, yaw_of
 from shotlang.plan import ConstantVelocity, SceneSpec, Static
 from tests.plans import cowboy_shot_plan, person
 from tests.runtime.perception.synthetic import Body, look_at, render
@@ -146,3 +146,20 @@ def test_update_unpacks_as_estimates_predictions_status():
     estimates, predictions, status = Tracker(plan).update(0.0, None, [])
     assert [e.name for e in estimates] == ['actor'] and set(predictions) == {'actor'}
     assert status == {'actor': TrackStatus.COASTING}
+
+
+def test_tracker_settings_out_of_range_are_rejected_by_name():
+    plan = _plan([person()], {'actor': Static((0.0, 0.0, 0.9))})
+    with pytest.raises(PerceptionError, match='lost_timeout_s = 0.0 must be > 0'):
+        Tracker(plan, TrackerSettings(lost_timeout_s=0.0))
+    with pytest.raises(PerceptionError, match='manoeuvre_gate_chi2 = 5.0 must be >= gate_chi2'):
+        Tracker(plan, TrackerSettings(manoeuvre_gate_chi2=5.0))
+
+
+def test_detections_from_another_camera_than_the_frame_are_an_error():
+    plan = _plan([person()], {'actor': Static((0.0, 0.0, 0.9))})
+    cam = np.array([0.0, -10.0, 2.0])
+    frame = render([Body('person', (0.0, 0.0, 0.9), 1.8, 0.5)], cam, look_at(cam, [0, 0, 0.9]))
+    cine_box = Detection('person', 0.9, 300.0, 150.0, 340.0, 210.0, camera='cine')
+    with pytest.raises(PerceptionError, match="from the 'cine' camera was given with a 'perception' frame"):
+        Tracker(plan).update(0.0, frame, [cine_box])
