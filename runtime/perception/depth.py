@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy.special import ndtri
 
 from runtime.frame import CameraFrame, Detection
 from runtime.optics import BODY_TO_OPTICAL, back_project
@@ -39,6 +40,9 @@ class DepthSettings:
     #: along that axis (blur and box jitter).
     pixel_std_px: float = 2.0
     pixel_std_box_fraction: float = 0.05
+    #: Noise std (m) of the perception camera's depth readings, whose row minima are corrected
+    #: for it (0: no correction); cine frames carry exact depth and are never corrected.
+    depth_noise_m: float = 0.0
     #: Standard deviation of ρ (m) plus a part growing with ρ (m per m).
     depth_std_m: float = 0.05
     depth_std_per_m: float = 0.01
@@ -66,11 +70,14 @@ class Measurement:
 
 
 def box_depth_m(depth_image_m: NDArray[np.floating], det: Detection, depth_min_m: float,
-                depth_max_m: float, min_valid_rows: int = 3) -> float | None:
+                depth_max_m: float, min_valid_rows: int = 3, noise_std_m: float = 0.0) -> float | None:
     """ρ of paper eq. (depth): median over the box's rows of the row minimum valid depth (m).
 
     Invalid readings (0, NaN, outside [depth_min_m, depth_max_m]) are ignored; None when fewer
-    than ``min_valid_rows`` rows hold a valid reading.
+    than ``min_valid_rows`` rows hold a valid reading.  With depth noise of std ``noise_std_m``
+    the minimum of a row of n readings of one surface lies about σ·Φ⁻¹((n − 0.375)/(n + 0.25))
+    below it (Blom's approximation); each row minimum is raised by that, with n the readings
+    within 3σ of the minimum.
     """
     h, w = depth_image_m.shape[:2]
     r0, r1 = max(0, int(math.floor(det.v_min_px))), min(h, int(math.ceil(det.v_max_px)))
@@ -80,10 +87,15 @@ def box_depth_m(depth_image_m: NDArray[np.floating], det: Detection, depth_min_m
     patch = np.asarray(depth_image_m[r0:r1, c0:c1], dtype=np.float64)
     with np.errstate(invalid='ignore'):
         valid = np.isfinite(patch) & (patch >= depth_min_m) & (patch <= depth_max_m) & (patch > 0.0)
-    row_min = np.where(valid, patch, np.inf).min(axis=1)
-    row_min = row_min[np.isfinite(row_min)]
-    if row_min.size < max(1, min_valid_rows):
+    masked = np.where(valid, patch, np.inf)
+    row_min = masked.min(axis=1)
+    keep = np.isfinite(row_min)
+    if int(keep.sum()) < max(1, min_valid_rows):
         return None
+    row_min = row_min[keep]
+    if noise_std_m > 0.0:
+        n = (masked[keep] <= row_min[:, None] + 3.0 * noise_std_m).sum(axis=1)
+        row_min = row_min + noise_std_m * np.maximum(ndtri((n - 0.375) / (n + 0.25)), 0.0)
     return float(np.median(row_min))
 
 
@@ -120,8 +132,9 @@ def measure(frame: CameraFrame, det: Detection, spec: TargetSpec,
     expected ρ).  How much these corrections change when the heading is off by ±``yaw_std_rad``
     is added to the measurement's uncertainty (a plane's near wing moves metres as it turns).
     """
+    noise = settings.depth_noise_m if frame.camera == 'perception' else 0.0
     rho = None if frame.depth_m is None else box_depth_m(
-        frame.depth_m, det, settings.depth_min_m, settings.depth_max_m, settings.min_valid_rows)
+        frame.depth_m, det, settings.depth_min_m, settings.depth_max_m, settings.min_valid_rows, noise)
     R = yaw_rotation(spec.heading_rad) if R_wt is None else np.asarray(R_wt, dtype=float)
     if rho is None:
         return measure_from_size(frame, det, spec, settings, R) if settings.range_from_size else None

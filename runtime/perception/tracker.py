@@ -185,7 +185,8 @@ class Tracker:
         settings.validate()
         if settings.depth is None:
             dc = plan.depth_camera
-            settings = replace(settings, depth=DepthSettings(depth_min_m=dc.depth_min_m, depth_max_m=dc.depth_max_m))
+            settings = replace(settings, depth=DepthSettings(depth_min_m=dc.depth_min_m, depth_max_m=dc.depth_max_m,
+                                                              depth_noise_m=dc.depth_noise_m))
         self.plan = plan
         self.settings = settings
         self.classes = frozenset(t.cls for t in plan.targets)

@@ -46,6 +46,15 @@ def test_box_depth_without_enough_valid_rows_is_none():
     assert box_depth_m(depth, _det(0, 0, 4, 6), 0.3, 60.0, min_valid_rows=3) is None
 
 
+def test_box_depth_of_noisy_readings_is_biased_low_unless_corrected_for_the_noise():
+    rng = np.random.default_rng(3)
+    depth = (5.0 + rng.normal(0.0, 0.04, (40, 50))).astype(np.float32)
+    det = _det(0, 0, 50, 40)
+    # The minimum of 50 readings of σ = 0.04 m lies about 2.25 σ = 9 cm low.
+    assert box_depth_m(depth, det, 0.3, 60.0) == pytest.approx(4.91, abs=0.02)
+    assert box_depth_m(depth, det, 0.3, 60.0, noise_std_m=0.04) == pytest.approx(5.0, abs=0.02)
+
+
 def test_box_depth_clips_the_box_to_the_image():
     depth = np.full((4, 4), 3.0, dtype=np.float32)
     assert box_depth_m(depth, _det(-10, -10, 50, 50), 0.3, 60.0) == pytest.approx(3.0)
