@@ -66,7 +66,7 @@ class TrackerSettings:
     #: Heading uncertainty (rad) of a target not moving fast enough to show its heading.
     heading_std_static_rad: float = 0.35
     #: Time constant (s) of the low-pass on the velocity whose direction gives the heading.
-    heading_smoothing_s: float = 0.5
+    heading_smoothing_s: float = 0.0
     #: Depth validity and measurement noise; None takes the range of the plan's depth camera.
     depth: DepthSettings | None = None
 
