@@ -37,7 +37,7 @@ def test_e1_plane_is_tracked_in_every_frame(e1):
 
 
 def test_e1_plane_position_rmse_is_below_0_8_m(e1):
-    # Measured 0.64 m at 25 m over 30 s with three waypoint turns.
+    # Measured 0.60 m at 25 m over 30 s with three waypoint turns.
     assert rmse(e1.errors('plane', skip_s=2.0)['position']) < 0.8
 
 
@@ -46,11 +46,13 @@ def test_e1_plane_velocity_rmse_is_below_1_6_m_s(e1):
     assert rmse(e1.errors('plane', skip_s=2.0)['velocity']) < 1.6
 
 
-def test_e1_plane_yaw_rmse_is_below_13_degrees(e1):
-    assert rmse(e1.errors('plane', skip_s=2.0)['yaw']) < math.radians(13.0)
+def test_e1_plane_yaw_rmse_is_below_12_degrees(e1):
+    # Measured 8.7°, nearly all of it in the second after each turn.
+    assert rmse(e1.errors('plane', skip_s=2.0)['yaw']) < math.radians(12.0)
 
 
 def test_e1_plane_between_turns_is_within_half_a_metre_and_three_degrees(e1):
+    # Measured 0.31 m, 0.20 m/s and 1.7° outside the 3 s after each turn.
     turns = _turn_times(e1.plan)
     steady = [i for i, t in enumerate(e1.t_s) if t >= 2.0 and all(not 0.0 <= t - tt < 3.0 for tt in turns)]
     err = e1.errors('plane')
@@ -62,7 +64,7 @@ def test_e1_plane_between_turns_is_within_half_a_metre_and_three_degrees(e1):
 
 @pytest.mark.parametrize('name', ['e2_plane_dark', 'e2_plane_bright'])
 def test_e2_plane_in_dark_and_bright_light_is_tracked(name):
-    # 15 s with the first turn at 10 s: measured 0.82 m.
+    # 15 s with the first turn at 10 s: measured 0.77 m.
     r = run(example_plan(name), abeam(), 15.0)
     assert all(u.status['plane'] is TrackStatus.TRACKING for u in r.updates)
     assert rmse(r.errors('plane', skip_s=2.0)['position']) < 1.0
@@ -71,7 +73,7 @@ def test_e2_plane_in_dark_and_bright_light_is_tracked(name):
 @pytest.mark.parametrize('name', ['e2_plane_dark', 'e2_plane_bright'])
 def test_e2_plane_in_defocused_cine_frames_is_tracked(name):
     # Focused at 4 m with f/1.2, a plane 25 m away is blurred over 8.7 px (0.035 m lens).
-    # Measured 0.76 m over 15 s with the first turn.
+    # Measured 0.72 m over 15 s with the first turn.
     r = run(example_plan(name), abeam(), 15.0, camera='cine', focus_distance_m=4.0, aperture_fnum=1.2)
     assert all(u.status['plane'] is TrackStatus.TRACKING for u in r.updates)
     assert rmse(r.errors('plane', skip_s=2.0)['position']) < 1.0
@@ -86,7 +88,7 @@ def test_two_persons_crossing_keep_their_identities():
         est = {s.name: s.p_world for s in upd.estimates}
         for me, other in (('alice', 'bob'), ('bob', 'alice')):
             assert np.linalg.norm(est[me] - true[me]) < np.linalg.norm(est[me] - true[other])
-    # Measured 0.06 m (alice, hidden behind bob for 1 s) and 0.10 m (bob).
+    # Measured 0.06 m (alice, hidden behind bob for 1 s) and 0.05 m (bob).
     assert max(rmse(r.errors(n)['position']) for n in ('alice', 'bob')) < 0.3
     assert any(u.status['alice'] is TrackStatus.COASTING for u in r.updates)
 
