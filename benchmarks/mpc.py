@@ -36,7 +36,6 @@ from shotlang.plan import (
     SceneSpec,
     Segment,
     Static,
-    TargetSpec,
     ViewTerm,
 )
 from tests.plans import MM, cowboy_shot_plan, dolly_zoom_plan, person
@@ -117,17 +116,16 @@ def one_target_plan(horizon: int = 5, solver: str = 'ipopt') -> Plan:
 
 
 def three_target_plan(horizon: int = 5, solver: str = 'ipopt', duration_s: float = 75.0) -> Plan:
-    """A walking actor framed from the front, a companion beside it, a parked car, two cacti (E4-like).
+    """Three people walking north side by side, the middle one framed from the front, past two cacti (E4-like).
 
     The three targets are kept mutually unoccluded (eq. occ) and every target and obstacle at
     d_min (eq. collisionConstraints).
     """
     base = cowboy_shot_plan(solver=solver, horizon=horizon)
-    actor = person('actor', heading_rad=math.pi / 2)
-    friend = person('friend', heading_rad=math.pi / 2)
-    car = TargetSpec('car', 'car', 1.5, 1.8, {'center': (0.0, 0.0, 0.0), 'front': (2.0, 0.0, 0.0)}, 0.0, False)
-    obstacles = (ObstacleSpec('cactus-1', 'cactus', (3.0, 22.0, 0.0), 2.5, 0.4),
-                 ObstacleSpec('cactus-2', 'cactus', (-2.5, 34.0, 0.0), 2.5, 0.4))
+    names = ('actor', 'left', 'right')
+    people = tuple(person(n, heading_rad=math.pi / 2) for n in names)
+    obstacles = (ObstacleSpec('cactus-1', 'cactus', (2.2, 22.0, 0.0), 2.5, 0.4),
+                 ObstacleSpec('cactus-2', 'cactus', (-3.0, 34.0, 0.0), 2.5, 0.4))
     seg = Segment(
         name='walk',
         t0_s=0.0,
@@ -137,13 +135,14 @@ def three_target_plan(horizon: int = 5, solver: str = 'ipopt', duration_s: float
         focus=FocusTerm(Binary('-', Distance('actor'), Num(3.0)), None, 10.0, 0.0),
         focal_length=FocalLengthTerm(Num(35 * MM), 10.0),
         view=(ViewTerm('actor', Num(0.0), Num(0.0), None, 500.0, 0.0),),
-        avoid_occlusion=('actor', 'friend', 'car'),
-        avoid_collision=('actor', 'friend', 'car', 'cactus-1', 'cactus-2'),
+        avoid_occlusion=names,
+        avoid_collision=names + tuple(o.name for o in obstacles),
     )
+    walk = (0.0, 0.5, 0.0)
     motions: dict[str, Motion] = {
-        'actor': ConstantVelocity((0.0, 0.0, 0.9), (0.0, 0.5, 0.0)),
-        'friend': ConstantVelocity((-1.6, -0.5, 0.9), (0.0, 0.5, 0.0)),
-        'car': Static((-5.0, 18.0, 0.75)),
+        'actor': ConstantVelocity((0.0, 0.0, 0.9), walk),
+        'left': ConstantVelocity((-1.6, -0.6, 0.9), walk),
+        'right': ConstantVelocity((1.7, -0.4, 0.9), walk),
     }
     drone = replace(base.drone, start_position_world=(2.0, 9.0, 1.8), start_yaw_rad=math.atan2(-9.0, -2.0))
     return replace(
@@ -151,7 +150,7 @@ def three_target_plan(horizon: int = 5, solver: str = 'ipopt', duration_s: float
         name='three-targets',
         drone=drone,
         controller=ControllerSettings(dt_s=0.3, horizon_steps=horizon, solver=solver),  # type: ignore[arg-type]
-        targets=(actor, friend, car),
+        targets=people,
         obstacles=obstacles,
         scene=SceneSpec(motions=motions, ground='desert'),
         segments=(seg,),
