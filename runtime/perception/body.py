@@ -30,7 +30,7 @@ class BodyPart:
     """A box or an ellipsoid: centre and half extents in the target frame (FLU), as (fraction of
     W, fraction of W, fraction of H) on x, y, z."""
 
-    kind: Literal['box', 'ellipsoid']
+    kind: Literal['box', 'ellipsoid', 'cylinder']  # a cylinder's axis is z
     center: tuple[float, float, float]
     half: tuple[float, float, float]
 
@@ -43,8 +43,12 @@ def _e(c: tuple[float, float, float], h: tuple[float, float, float]) -> BodyPart
     return BodyPart('ellipsoid', c, h)
 
 
+def _c(c: tuple[float, float, float], h: tuple[float, float, float]) -> BodyPart:
+    return BodyPart('cylinder', c, h)
+
+
 #: The body of each class (a person: legs, torso, arms and head; a plane: fuselage, wing,
-#: tailplane and fin; …); a class not listed is its whole box.
+#: tailplane and fin; a chair: legs, seat and back; …); a class not listed is its whole box.
 BODIES: dict[str, tuple[BodyPart, ...]] = {
     'person': (
         _b((0.0, 0.13, -0.25), (0.12, 0.11, 0.25)),
@@ -66,9 +70,18 @@ BODIES: dict[str, tuple[BodyPart, ...]] = {
         _b((0.0, 0.0, -0.33), (0.5, 0.23, 0.17)),  # the wheels' footprint
     ),
     'cactus': (
-        _e((0.0, 0.0, 0.0), (0.18, 0.18, 0.5)),
-        _e((0.0, 0.4, 0.08), (0.1, 0.1, 0.14)),
-        _e((0.0, -0.4, 0.16), (0.1, 0.1, 0.12)),
+        _c((0.0, 0.0, 0.0), (0.18, 0.18, 0.5)),
+        _c((0.0, 0.4, 0.08), (0.1, 0.1, 0.14)),
+        _c((0.0, -0.4, 0.16), (0.1, 0.1, 0.12)),
+    ),
+    'bottle': (
+        _c((0.0, 0.0, -0.15), (0.5, 0.5, 0.35)),
+        _c((0.0, 0.0, 0.35), (0.2, 0.2, 0.15)),
+    ),
+    'chair': (
+        *(_b((sx * 0.42, sy * 0.42, -0.27), (0.05, 0.05, 0.23)) for sx in (-1.0, 1.0) for sy in (-1.0, 1.0)),
+        _b((0.0, 0.0, -0.02), (0.5, 0.5, 0.03)),
+        _b((-0.45, 0.0, 0.25), (0.05, 0.5, 0.25)),
     ),
 }
 
@@ -76,7 +89,7 @@ _WHOLE_BOX = (_b((0.0, 0.0, 0.0), (0.5, 0.5, 0.5)),)
 
 
 def _unit_samples(kind: str, n: int) -> Array:
-    """Points on the unit box [-1, 1]³ faces or on the unit sphere."""
+    """Points on the unit box [-1, 1]³ faces, on the unit sphere, or on the unit cylinder (axis z, |z| ≤ 1)."""
     if kind == 'box':
         g = np.linspace(-1.0, 1.0, n)
         ga, gb = np.meshgrid(g, g, indexing='ij')
@@ -85,6 +98,11 @@ def _unit_samples(kind: str, n: int) -> Array:
         faces = [np.stack(p, axis=1) for s in (-1.0, 1.0)
                  for p in ((s * one, a, b), (a, s * one, b), (a, b, s * one))]
         return np.vstack(faces)
+    if kind == 'cylinder':
+        ang = np.linspace(0.0, 2 * np.pi, 2 * n, endpoint=False)
+        zz = np.linspace(-1.0, 1.0, n)
+        ca, cz = np.meshgrid(ang, zz, indexing='ij')
+        return np.stack([np.cos(ca).ravel(), np.sin(ca).ravel(), cz.ravel()], axis=1)
     lat = np.linspace(-np.pi / 2, np.pi / 2, n)
     lon = np.linspace(0.0, 2 * np.pi, 2 * n, endpoint=False)
     la, lo = np.meshgrid(lat, lon, indexing='ij')
@@ -96,7 +114,7 @@ def _body_points(cls: str, width_m: float, height_m: float) -> Array:
     scale = np.array([width_m, width_m, height_m])
     pts = []
     for part in BODIES.get(cls, _WHOLE_BOX):
-        unit = _unit_samples(part.kind, 9 if part.kind == 'box' else 10)
+        unit = _unit_samples(part.kind, 9 if part.kind != 'ellipsoid' else 10)
         pts.append(np.asarray(part.center) * scale + unit * np.asarray(part.half) * scale)
     out = np.vstack(pts)
     out.setflags(write=False)
