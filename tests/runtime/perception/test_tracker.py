@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from runtime.frame import Detection
-from runtime.perception import PerceptionError, SimColorDetector, Tracker, TrackerSettings, TrackStatus, yaw_of
+from runtime.perception import GATE_CHI2_3D, PerceptionError, SimColorDetector, Tracker, TrackerSettings, TrackStatus, yaw_of
 from shotlang.plan import ConstantVelocity, SceneSpec, Static
 from tests.plans import cowboy_shot_plan, person
 from tests.runtime.perception.synthetic import Body, look_at, render
@@ -163,3 +163,40 @@ def test_detections_from_another_camera_than_the_frame_are_an_error():
     cine_box = Detection('person', 0.9, 300.0, 150.0, 340.0, 210.0, camera='cine')
     with pytest.raises(PerceptionError, match="from the 'cine' camera was given with a 'perception' frame"):
         Tracker(plan).update(0.0, frame, [cine_box])
+
+
+def _turning(t):
+    """2 m/s east for 3 s, then 2 m/s north: a sudden 90° turn."""
+    if t <= 3.0:
+        return {'actor': np.array([-3.0 + 2.0 * t, 0.0, 0.9])}
+    return {'actor': np.array([3.0, 2.0 * (t - 3.0), 0.9])}
+
+
+def test_a_sudden_turn_is_followed_through_the_manoeuvre_gate():
+    # A filter tuned for smooth motion (0.2 m/s²) cannot explain the turn; the manoeuvre gate
+    # takes the detection anyway and reopens the velocity.
+    plan = _plan([_walker()], {'actor': ConstantVelocity((-3.0, 0.0, 0.9), (2.0, 0.0, 0.0))})
+    smooth = TrackerSettings(acceleration_std_moving_m_s2=0.2)
+    out = _run(plan, _turning, 20, cam=(0.0, -14.0, 2.0), settings=smooth)
+    assert all(u.status['actor'] is TrackStatus.TRACKING for _, _, u in out)
+    _, truth, last = out[-1]
+    assert np.linalg.norm(last.estimates[0].p_world - truth['actor']) < 0.3
+    np.testing.assert_allclose(last.estimates[0].v_world, [0.0, 2.0, 0.0], atol=0.3)
+
+
+def test_without_the_manoeuvre_gate_the_same_turn_loses_measurements():
+    plan = _plan([_walker()], {'actor': ConstantVelocity((-3.0, 0.0, 0.9), (2.0, 0.0, 0.0))})
+    strict = TrackerSettings(manoeuvre_gate_chi2=GATE_CHI2_3D, acceleration_std_moving_m_s2=0.2)
+    out = _run(plan, _turning, 20, cam=(0.0, -14.0, 2.0), settings=strict)
+    assert any(u.status['actor'] is not TrackStatus.TRACKING for _, _, u in out)
+
+
+def test_two_targets_of_one_class_without_start_positions_take_the_detections_left_to_right():
+    a, b = person('a'), person('b')
+    plan = _plan([a, b], {})
+    cam = np.array([0.0, -10.0, 2.0])
+    frame = render([Body('person', (-2.0, 0.0, 0.9), 1.8, 0.5), Body('person', (2.0, 0.0, 0.9), 1.8, 0.5)], cam,
+                   look_at(cam, [0, 0, 0.9]))
+    u = Tracker(plan).update(0.0, frame, SimColorDetector(plan.targets).detect(frame))
+    est = {e.name: e.p_world for e in u.estimates}
+    assert est['a'][0] == pytest.approx(-2.0, abs=0.2) and est['b'][0] == pytest.approx(2.0, abs=0.2)
