@@ -9,10 +9,12 @@ recursion over the stages; CasADi detects the stage structure (the variables and
 are ordered stage by stage, see ``problem.py``).  Started from the shifted solution, both paths use a
 small initial barrier parameter and bound push (mu_init 1e-6, bound_push 1e-8: the default
 mu_init 0.1 throws the warm start away and costs about twice the iterations); a cold start (first
-tick, after a reset or a fallback) uses the defaults.  Alternatives that were measured: ``sqpmethod`` with ``qrqp`` or
-with fatrop's QP interface failed in the first QP on this problem; CasADi's JIT of the NLP
-functions makes fatrop ~2.5× faster per tick but takes ~60 s of C compilation per plan window at
-N = 20, too slow for a tool that compiles a plan and flies it.
+tick, after a reset or a fallback) uses the defaults.  On the benchmark scenarios (``benchmarks/mpc.py``) it reaches
+Ipopt's optimum (objective within 1e-4 relative) in about half Ipopt's time.  Alternatives that
+were measured: ``sqpmethod`` with ``qrqp`` (eigen-clip convexification) or with fatrop's QP
+interface stopped in the first QP, with regularisation it converged linearly (50 iterations);
+CasADi's JIT of the NLP functions makes fatrop ~2.5× faster per tick but takes ~60 s of C
+compilation per plan window at N = 20, too slow for a tool that compiles a plan and flies it.
 """
 
 from __future__ import annotations

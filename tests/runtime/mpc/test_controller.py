@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from benchmarks.mpc import predictions, start_vehicle, three_target_plan
+import runtime.mpc.problem as problem
 from runtime.mpc import Controller, MpcError, SolveStatus
 from runtime.state import TargetPrediction
 from tests.plans import cowboy_shot_plan
@@ -108,3 +109,15 @@ def test_both_solver_paths_agree_on_a_20_step_horizon_with_three_targets():
     b = Controller(plan, solver='fast').step(0.0, start_vehicle(plan), predictions(plan, 0.0))
     assert a.status is SolveStatus.SUCCESS and b.status is SolveStatus.SUCCESS
     assert b.objective == pytest.approx(a.objective, rel=1e-3)
+
+
+@pytest.mark.parametrize('solver', ['ipopt', 'fast'])
+def test_initial_state_as_a_parameter_gives_the_same_plan(monkeypatch, solver):
+    plan = cowboy_shot_plan()
+    lifted = Controller(plan, solver=solver).step(0.0, start_vehicle(plan), predictions(plan, 0.0))
+    monkeypatch.setattr(problem, 'LIFT_INITIAL_STATE', False)
+    ctrl = Controller(plan, solver=solver)
+    assert not next(iter(ctrl._problems.values())).lifted_initial_state
+    res = ctrl.step(0.0, start_vehicle(plan), predictions(plan, 0.0))
+    assert res.objective == pytest.approx(lifted.objective, rel=1e-4)
+    np.testing.assert_allclose(res.p_world, lifted.p_world, atol=1e-4)
