@@ -315,7 +315,8 @@ def decode_yolo(output: NDArray[np.floating], n_classes: int) -> tuple[NDArray[n
 
     Layouts: YOLOv5/v7 (1, n, 5 + C) rows [cx, cy, w, h, objectness, C class scores] (score =
     objectness × class score); YOLOv8/v11 (1, 4 + C, n) columns [cx, cy, w, h, C class scores]
-    (also accepted transposed).
+    (also accepted transposed); end-to-end exports with NMS inside (YOLOv10, ``nms=True``)
+    (1, n, 6) rows [x1, y1, x2, y2, score, class id].
     """
     a = np.asarray(output, dtype=np.float64)
     if a.ndim == 3 and a.shape[0] == 1:
@@ -323,6 +324,12 @@ def decode_yolo(output: NDArray[np.floating], n_classes: int) -> tuple[NDArray[n
     if a.ndim != 2:
         msg = f'YOLO output of shape {np.shape(output)} is not (1, n, 5+C) or (1, 4+C, n)'
         raise PerceptionError(msg)
+    if a.shape[1] == 6 and n_classes != 1:
+        ids6 = a[:, 5].astype(np.int64)
+        if np.any((ids6 < 0) | (ids6 >= n_classes)):
+            msg = f'YOLO output class ids {sorted(set(ids6.tolist()))} do not fit {n_classes} class names'
+            raise PerceptionError(msg)
+        return a[:, :4].copy(), a[:, 4].copy(), ids6
     if a.shape[1] == 5 + n_classes:
         rows = a
         cls_scores = rows[:, 5:] * rows[:, 4:5]

@@ -88,6 +88,19 @@ def test_decode_yolov8_layout_gives_the_same_boxes():
     assert ids.tolist() == [0, 0, 1, 2, 0]
 
 
+def test_decode_end_to_end_layout_reads_corners_score_and_class():
+    e2e = np.array([[[27.0, 22.0, 37.0, 42.0, 0.9, 0.0], [6.0, 23.0, 14.0, 27.0, 0.7, 1.0]]])
+    boxes, scores, ids = decode_yolo(e2e, 3)
+    np.testing.assert_allclose(boxes[1], [6.0, 23.0, 14.0, 27.0])
+    np.testing.assert_allclose(scores, [0.9, 0.7])
+    assert ids.tolist() == [0, 1]
+
+
+def test_decode_end_to_end_rejects_class_ids_beyond_the_names():
+    with pytest.raises(PerceptionError, match=r'class ids \[7\] do not fit 3'):
+        decode_yolo(np.array([[[0.0, 0.0, 1.0, 1.0, 0.9, 7.0]]]), 3)
+
+
 def test_decode_rejects_an_output_that_does_not_fit_the_names():
     with pytest.raises(PerceptionError, match='does not fit 80 class names'):
         decode_yolo(CANDIDATES_V5[None], 80)
