@@ -3,7 +3,8 @@
 Per tick: the segment window of the horizon's first step picks the prebuilt problem; the
 per-step masks, target predictions and occlusion rule fill its parameters; the previous
 solution shifted by the elapsed steps is the initial guess.  A returned point is used only
-when it is finite and satisfies every constraint to :data:`FEASIBILITY_TOL`; otherwise the
+when it is finite and satisfies every constraint to :data:`FEASIBILITY_TOL`; a failed warm
+solve is retried once with the cold-start settings (within half the CPU budget); otherwise the
 previous solution's inputs are replayed from the current state (then braking), or, with no
 usable previous solution, the drone brakes to rest with gimbal and lens still.
 
@@ -17,6 +18,7 @@ tick holds them exactly touching.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import Any
 
 import numpy as np
 
@@ -25,7 +27,7 @@ from runtime.mpc import dynamics as dyn
 from runtime.mpc.errors import MpcError
 from runtime.mpc.problem import Problem, bounds, build_problem, occluders, occlusion_pairs
 from runtime.mpc.result import COST_TERMS, MpcResult, SolveStatus
-from runtime.mpc.solvers import SOLVERS, SolverPath
+from runtime.mpc.solvers import SOLVERS, SolveOutput, SolverPath
 from runtime.state import TargetPrediction, VehicleState
 from shotlang.plan import Plan
 
@@ -98,17 +100,20 @@ class Controller:
         params = problem.pack_params(x_init, t_steps, masks, target_p, target_R, occ)
 
         X0, U0 = self._initial_guess(t_s, x_init)
-        out = path.solve(problem.pack_w(X0, U0), params, x_init, warm=self._prev is not None and not self._prev_fallback)
+        w0 = problem.pack_w(X0, U0)
+        warm = self._prev is not None and not self._prev_fallback
+        out = path.solve(w0, params, x_init, warm=warm)
+        ok, X, U, report = self._accept(problem, out, params, x_init)
+        iterations, solve_time = out.iterations, out.wall_time_s
+        if not ok and warm and solve_time < 0.5 * self.plan.controller.max_cpu_time_s:
+            # The warm-start settings keep the barrier small; a hard tick may need the default ones
+            # (retried only while the tick's time budget allows).
+            out = path.solve(w0, params, x_init, warm=False)
+            ok, X, U, report = self._accept(problem, out, params, x_init)
+            iterations, solve_time = iterations + out.iterations, solve_time + out.wall_time_s
         w = out.w
-        ok = bool(out.status in (SolveStatus.SUCCESS, SolveStatus.MAX_ITERATIONS) and np.all(np.isfinite(w)))
         if ok:
-            costs_dm, objective_dm, g_dm = problem.report(w, params)
-            g = np.asarray(g_dm, float).ravel()
-            viol = np.max(np.concatenate([problem.lbg - g, g - problem.ubg, [0.0]]))
-            X, U = problem.unpack_w(w, x_init)
-            viol = max(viol, float(np.max(self._lbx - X[1:])), float(np.max(X[1:] - self._ubx)),
-                       float(np.max(self._lbu - U)), float(np.max(U - self._ubu)))
-            ok = bool(np.isfinite(viol) and viol <= FEASIBILITY_TOL)
+            costs_dm, objective_dm, _ = report
         fallback = not ok
         if fallback:
             X, U = self._fallback_plan(t_s, x_init)
@@ -134,12 +139,25 @@ class Controller:
             omega_body=U[:, dyn.OMEGA].copy(),
             intrinsic_rates=U[:, dyn.RATES].copy(),
             cost_terms={key: costs[:, i].copy() for i, key in enumerate(COST_TERMS)},
-            iterations=out.iterations,
-            solve_time_s=out.wall_time_s,
+            iterations=iterations,
+            solve_time_s=solve_time,
             objective=objective if np.isfinite(objective) else float('inf'),
             solver_message=out.message,
             segments=tuple(plan.segments[s].name for s in seg_idx),
         )
+
+    def _accept(self, problem: Problem, out: SolveOutput, params: np.ndarray,
+                x_init: np.ndarray) -> tuple[bool, np.ndarray, np.ndarray, tuple[Any, Any, Any]]:
+        """Whether a solver answer is usable: finite and within every bound and constraint."""
+        X, U = problem.unpack_w(np.where(np.isfinite(out.w), out.w, 0.0), x_init)
+        if out.status not in (SolveStatus.SUCCESS, SolveStatus.MAX_ITERATIONS) or not np.all(np.isfinite(out.w)):
+            return False, X, U, (None, None, None)
+        report = problem.report(out.w, params)
+        g = np.asarray(report[2], float).ravel()
+        viol = max(float(np.max(np.concatenate([problem.lbg - g, g - problem.ubg, [0.0]]))),
+                   float(np.max(self._lbx - X[1:])), float(np.max(X[1:] - self._ubx)),
+                   float(np.max(self._lbu - U)), float(np.max(U - self._ubu)))
+        return bool(np.isfinite(viol) and viol <= FEASIBILITY_TOL), X, U, report
 
     def _target_params(self, predictions: Mapping[str, TargetPrediction]) -> tuple[np.ndarray, np.ndarray]:
         N = self.N

@@ -294,7 +294,7 @@ def bounds(plan: Plan) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     d, cam = plan.drone, plan.camera
     lbx, ubx = np.full(dyn.NX, -np.inf), np.full(dyn.NX, np.inf)
     lbx[dyn.P], ubx[dyn.P] = d.geofence.min_world, d.geofence.max_world
-    lbx[dyn.V], ubx[dyn.V] = -d.velocity_max_m_s, d.velocity_max_m_s
+    # Speed is bounded by ‖v‖ ≤ v_max (a path constraint); per-axis bounds would only add rows.
     # R[2, 0] = −sin(pitch), pitch positive down.
     lbx[dyn.R20], ubx[dyn.R20] = -math.sin(d.gimbal_pitch_max_rad), -math.sin(d.gimbal_pitch_min_rad)
     lbx[dyn.R21], ubx[dyn.R21] = -LEVEL_TOL, LEVEL_TOL
