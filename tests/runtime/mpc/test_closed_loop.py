@@ -235,3 +235,13 @@ def test_first_planned_state_is_the_current_state(cowboy):
         np.testing.assert_allclose(r.R_wc[0], veh.R_wc, atol=1e-12)
         assert r.focal_length_m[0] == veh.focal_length_m
         assert dyn.NX == 18
+
+
+def test_full_dolly_zoom_to_450mm_keeps_distance_over_focal_length_within_5_percent():
+    plan = dolly_zoom_plan(solver='fast')
+    loop = closed_loop(plan, 241)  # 72 s: the cowboy shot, then the 60 s zoom
+    assert loop.vehicles[-1].focal_length_m == pytest.approx(450 * MM, abs=5 * MM)
+    ratios = [np.linalg.norm(v.p_world - ACTOR_CENTER) / v.focal_length_m for v in loop.vehicles if v.t_s >= 14.0]
+    assert max(ratios) / min(ratios) - 1.0 <= 0.05
+    nose = _pixels(plan, loop.vehicles[-1], NOSE)
+    assert np.hypot(nose[0] - 480.0, nose[1] - 180.0) <= 5.0
