@@ -217,24 +217,46 @@ class Tracker:
         for track in self._tracks:
             if track.filter is not None and track.status is not TrackStatus.LOST:
                 track.filter.predict(t_s)
-        depth = self.settings.depth or DepthSettings()
-        # Measure each (track, detection) pair of the same class: the centre depends on the
-        # target's size, so two targets of one class may read the same box differently.
-        pair: dict[tuple[int, int], Measurement] = {}
-        if frame is not None:
-            for i, track in enumerate(self._tracks):
-                # The body model is used level: a noisy climb rate must not tilt it and move
-                # the measurement, which would feed back into the velocity.
-                level_R = yaw_rotation(yaw_of(track.orientation.R_wt))
-                yaw_std = self._heading_std_rad(track)
-                for j, det in enumerate(kept):
-                    if det.cls == track.spec.cls:
-                        m = measure(frame, det, track.spec, depth, level_R, yaw_std)
-                        if m is not None:
-                            pair[(i, j)] = m
+        pair = self._measure_pairs(frame, kept)
         measured: dict[str, Measurement] = {}
         claimed: set[int] = set()
         self._det_index = {id(d): j for j, d in enumerate(kept)}
+        self._associate(t_s, frame, kept, pair, measured, claimed)
+        self._start_or_reacquire(t_s, kept, pair, measured, claimed)
+        self._age(t_s, measured)
+        for track in self._tracks:
+            if track.filter is not None and track.frozen is None:
+                track.orientation.update(track.filter.v_world, t_s - self._last_t_s)
+        self._last_t_s = t_s
+        return self._answer(t_s, measured, kept)
+
+    def _measure_pairs(self, frame: CameraFrame | None, kept: tuple[Detection, ...]) -> dict[tuple[int, int], Measurement]:
+        """The measured centre for each (track, detection) pair of one class.
+
+        The centre depends on the target's size and heading, so two targets of one class may
+        read the same box differently.
+        """
+        pair: dict[tuple[int, int], Measurement] = {}
+        if frame is None:
+            return pair
+        depth = self.settings.depth or DepthSettings()
+        for i, track in enumerate(self._tracks):
+            # The body model is used level: a noisy climb rate must not tilt it and move the
+            # measurement, which would feed back into the velocity.
+            level_R = yaw_rotation(yaw_of(track.orientation.R_wt))
+            yaw_std = self._heading_std_rad(track)
+            for j, det in enumerate(kept):
+                if det.cls == track.spec.cls:
+                    m = measure(frame, det, track.spec, depth, level_R, yaw_std)
+                    if m is not None:
+                        pair[(i, j)] = m
+        return pair
+
+    def _associate(self, t_s: float, frame: CameraFrame | None, kept: tuple[Detection, ...],
+                   pair: dict[tuple[int, int], Measurement], measured: dict[str, Measurement],
+                   claimed: set[int]) -> None:
+        """Gated optimal assignment of detections to the tracks that have an estimate, then the
+        manoeuvre gate for the tracks left without one."""
         active = [i for i, tr in enumerate(self._tracks) if tr.filter is not None and tr.status is not TrackStatus.LOST]
         cost = np.full((len(active), len(kept)), np.inf)
         for a, i in enumerate(active):
@@ -253,19 +275,21 @@ class Tracker:
         free = cost.copy()
         free[[a for a, _ in result.matches], :] = np.inf
         free[:, sorted(claimed)] = np.inf
-        loose = assign(free, self.settings.manoeuvre_gate_chi2)
-        for a, j in loose.matches:
-            if a in result.unmatched_tracks:
-                i = active[a]
-                track = self._tracks[i]
-                # Its heading is unknown now: measure again with the body model at any heading
-                # within ±45°, which leans on the image position rather than the depth offset.
-                assert frame is not None
-                again = measure(frame, kept[j], track.spec, depth, yaw_rotation(yaw_of(track.orientation.R_wt)),
-                                math.pi / 4)
-                self._correct(i, again or pair[(i, j)], t_s, measured, claimed, manoeuvre=True)
-        # Tracks without an estimate take a free detection of their class; LOST tracks take one
-        # near where they were lost.
+        depth = self.settings.depth or DepthSettings()
+        for a, j in assign(free, self.settings.manoeuvre_gate_chi2).matches:
+            i = active[a]
+            track = self._tracks[i]
+            assert frame is not None
+            # Its heading is unknown now: measure again with the body model at any heading
+            # within ±45°, which leans on the image position rather than the depth offset.
+            again = measure(frame, kept[j], track.spec, depth, yaw_rotation(yaw_of(track.orientation.R_wt)),
+                            math.pi / 4)
+            self._correct(i, again or pair[(i, j)], t_s, measured, claimed, manoeuvre=True)
+
+    def _start_or_reacquire(self, t_s: float, kept: tuple[Detection, ...], pair: dict[tuple[int, int], Measurement],
+                            measured: dict[str, Measurement], claimed: set[int]) -> None:
+        """Tracks without an estimate take a free detection of their class (left to right); LOST
+        tracks take one near where they were lost."""
         for i, track in enumerate(self._tracks):
             if track.status not in (TrackStatus.WAITING, TrackStatus.LOST):
                 continue
@@ -275,15 +299,15 @@ class Tracker:
                 if j in claimed or m is None:
                     continue
                 if track.status is TrackStatus.LOST and track.frozen is not None:
-                    dist = float(np.linalg.norm(m.p_world - track.frozen.p_world))
+                    rank = float(np.linalg.norm(m.p_world - track.frozen.p_world))
                     # It may have gone on at its last speed since it was last seen.
                     reach = self.settings.reacquire_radius_m + track.last_speed_m_s * (t_s - track.last_seen_s)
-                    if dist > reach:
+                    if rank > reach:
                         continue
                 else:
-                    dist = float(m.u_px)  # first detections: take them left to right
-                if best is None or dist < best[0]:
-                    best = (dist, j)
+                    rank = float(m.u_px)
+                if best is None or rank < best[0]:
+                    best = (rank, j)
             if best is not None:
                 m = pair[(i, best[1])]
                 # The first measurement is the start: its spread is the start uncertainty.
@@ -291,10 +315,11 @@ class Tracker:
                 track.status = TrackStatus.TRACKING
                 measured[track.spec.name] = m
                 claimed.add(best[1])
+
+    def _age(self, t_s: float, measured: dict[str, Measurement]) -> None:
+        """Tracks missed at ``t_s`` coast on their prediction, and become LOST after the timeout."""
         for track in self._tracks:
-            if track.filter is None or track.spec.name in measured:
-                continue
-            if track.status is TrackStatus.LOST:
+            if track.filter is None or track.spec.name in measured or track.status is TrackStatus.LOST:
                 continue
             if t_s - track.last_seen_s > self.settings.lost_timeout_s:
                 # Freeze where the target was last predicted, at rest: the loop holds on it.
@@ -305,11 +330,6 @@ class Tracker:
                 track.status = TrackStatus.LOST
             else:
                 track.status = TrackStatus.COASTING
-        for track in self._tracks:
-            if track.filter is not None and track.frozen is None:
-                track.orientation.update(track.filter.v_world, t_s - self._last_t_s)
-        self._last_t_s = t_s
-        return self._answer(t_s, measured, kept)
 
     def _heading_std_rad(self, track: _Track) -> float:
         """Uncertainty (rad) of the heading the body model is placed with."""
