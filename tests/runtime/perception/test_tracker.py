@@ -9,8 +9,17 @@ import numpy as np
 import pytest
 
 from runtime.frame import Detection
-from runtime.perception import GATE_CHI2_3D, PerceptionError, SimColorDetector, Tracker, TrackerSettings, TrackStatus, yaw_of
-from shotlang.plan import ConstantVelocity, SceneSpec, Static
+from runtime.perception import (
+    GATE_CHI2_3D,
+    PerceptionError,
+    SimColorDetector,
+    Tracker,
+    TrackerSettings,
+    TrackStatus,
+    motion_start_world,
+    yaw_of,
+)
+from shotlang.plan import Circle, ConstantVelocity, SceneSpec, Static, Waypoints
 from tests.plans import cowboy_shot_plan, person
 from tests.runtime.perception.synthetic import Body, look_at, render
 
@@ -200,3 +209,9 @@ def test_two_targets_of_one_class_without_start_positions_take_the_detections_le
     u = Tracker(plan).update(0.0, frame, SimColorDetector(plan.targets).detect(frame))
     est = {e.name: e.p_world for e in u.estimates}
     assert est['a'][0] == pytest.approx(-2.0, abs=0.2) and est['b'][0] == pytest.approx(2.0, abs=0.2)
+
+
+def test_start_positions_of_the_scene_motions():
+    assert motion_start_world(Circle((1.0, 2.0, 3.0), 4.0, 1.0, math.pi / 2)) == pytest.approx([1.0, 6.0, 3.0])
+    assert motion_start_world(Waypoints(((5.0, 0.0, 1.0), (9.0, 0.0, 1.0)), (2.0,))) == pytest.approx([5.0, 0.0, 1.0])
+    assert motion_start_world(ConstantVelocity((0.0, 1.0, 2.0), (1.0, 0.0, 0.0))) == pytest.approx([0.0, 1.0, 2.0])
