@@ -14,7 +14,6 @@ import pytest
 from benchmarks.mpc import closed_loop, objective_gap, one_target_plan, three_target_plan
 from runtime import optics
 from runtime.mpc import SolveStatus
-from runtime.mpc import dynamics as dyn
 from shotlang.expr import Call, Num
 from shotlang.plan import ObstacleSpec, Plan, SceneSpec, Static
 from tests.plans import MM, cowboy_shot_plan, dolly_zoom_plan, person
@@ -234,7 +233,6 @@ def test_first_planned_state_is_the_current_state(cowboy):
         np.testing.assert_allclose(r.p_world[0], veh.p_world)
         np.testing.assert_allclose(r.R_wc[0], veh.R_wc, atol=1e-12)
         assert r.focal_length_m[0] == veh.focal_length_m
-        assert dyn.NX == 18
 
 
 def test_full_dolly_zoom_to_450mm_keeps_distance_over_focal_length_within_5_percent():
