@@ -70,6 +70,10 @@ class ColorSettings:
     neutral_value_min_fraction: float = 0.35
     #: Pixels darker than this (0..1, after brightness normalisation) carry no usable hue.
     value_min: float = 0.08
+    #: A dominant image colour whose chroma is farther than this from a class colour is
+    #: background for that class: a pixel nearer to it than to the class colour is not the class
+    #: (a forest floor whose hue is close to a cactus's).
+    background_chroma_min: float = 0.15
     #: Smallest blob area (px²).
     min_area_px: int = 12
     #: Largest ratio between a blob's size and the size its class should have at its depth.
@@ -87,6 +91,30 @@ def _hsv(rgb: NDArray[np.uint8]) -> tuple[NDArray[np.float32], NDArray[np.float3
     hsv = np.asarray(cv2.cvtColor(img, cv2.COLOR_RGB2HSV), dtype=np.float32)
     value = np.clip(hsv[..., 2] * np.float32(gain), 0.0, 1.0).astype(np.float32)
     return hsv[..., 0], hsv[..., 1], value
+
+
+#: Weight of the (normalised) value against the chroma in the colour features.
+_VALUE_WEIGHT = 0.5
+
+
+def _features(hue: NDArray[np.float32], sat: NDArray[np.float32], val: NDArray[np.float32]) -> NDArray[np.float32]:
+    """Colour features (…, 3): chroma as a 2-D vector (saturation at the hue angle) and weighted value."""
+    rad = np.deg2rad(hue)
+    return np.stack([sat * np.cos(rad), sat * np.sin(rad), _VALUE_WEIGHT * val], axis=-1).astype(np.float32)
+
+
+def background_colours(feat: NDArray[np.float32], k: int = 4, step: int = 4,
+                       min_share: float = 0.1) -> NDArray[np.float32]:
+    """The dominant colours (features) of an image: the k-means centres over every ``step``-th
+    pixel that hold at least ``min_share`` of the pixels (sky, ground; a target is rarely that big)."""
+    sample = np.ascontiguousarray(feat[::step, ::step].reshape(-1, 3))
+    if len(sample) < k:
+        return np.zeros((0, 3), np.float32)
+    criteria = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 10, 1e-3)
+    cv2.setRNGSeed(0)
+    _, labels, centres = cv2.kmeans(sample, k, None, criteria, 1, cv2.KMEANS_PP_CENTERS)
+    share = np.bincount(np.asarray(labels).reshape(-1), minlength=k) / len(sample)
+    return np.asarray(centres, dtype=np.float32)[share >= min_share]
 
 
 def _class_hsv(cls: str) -> tuple[float, float, float]:
@@ -119,12 +147,14 @@ class SimColorDetector:
     def mask(self, frame: CameraFrame, cls: str) -> NDArray[np.uint8]:
         """Binary mask (0/255) of the pixels painted in ``cls``'s colour."""
         hue, sat, val = _hsv(frame.rgb)
-        return self._mask(hue, sat, val, cls, frame.depth_m)
+        feat = _features(hue, sat, val)
+        return self._mask(hue, sat, val, cls, frame.depth_m, feat, background_colours(feat))
 
     def _mask(self, hue: NDArray[np.float32], sat: NDArray[np.float32], val: NDArray[np.float32],
-              cls: str, depth_m: NDArray[np.float32] | None = None) -> NDArray[np.uint8]:
+              cls: str, depth_m: NDArray[np.float32] | None = None, feat: NDArray[np.float32] | None = None,
+              background: NDArray[np.float32] | None = None) -> NDArray[np.uint8]:
         s = self.settings
-        h0, s0, _ = _class_hsv(cls)
+        h0, s0, v0 = _class_hsv(cls)
         if s0 < s.neutral_saturation:
             m = (sat <= s.neutral_saturation_max) & (val >= s.neutral_value_min_fraction)
             if depth_m is not None:
@@ -135,6 +165,14 @@ class SimColorDetector:
             dh = np.abs(hue - h0)
             dh = np.minimum(dh, 360.0 - dh)
             m = (dh <= s.hue_tol_deg) & (sat >= s.saturation_min_fraction * s0) & (val >= s.value_min)
+            if feat is not None and background is not None and len(background):
+                ref = _features(np.float32(h0), np.float32(s0), np.float32(v0)).reshape(3)
+                far = np.linalg.norm(background[:, :2] - ref[:2], axis=1) > s.background_chroma_min
+                if far.any() and m.any():
+                    f = feat[m]
+                    d_cls = np.linalg.norm(f - ref, axis=-1)
+                    d_bg = np.min(np.linalg.norm(f[:, None, :] - background[far][None, :, :], axis=-1), axis=-1)
+                    m[m] = d_cls < d_bg
         out = np.asarray(cv2.morphologyEx(m.astype(np.uint8) * 255, cv2.MORPH_OPEN, self._kernel), dtype=np.uint8)
         return np.asarray(cv2.morphologyEx(out, cv2.MORPH_CLOSE, self._kernel, iterations=2), dtype=np.uint8)
 
@@ -205,9 +243,11 @@ class SimColorDetector:
     def detect(self, frame: CameraFrame) -> list[Detection]:
         """Boxes of every blob (or group of nearby blobs) of a scripted class's colour with a plausible size."""
         hue, sat, val = _hsv(frame.rgb)
+        feat = _features(hue, sat, val)
+        background = background_colours(feat)
         out: list[Detection] = []
         for cls in self.classes:
-            found = self._detect_class(frame, cls, self._mask(hue, sat, val, cls, frame.depth_m))
+            found = self._detect_class(frame, cls, self._mask(hue, sat, val, cls, frame.depth_m, feat, background))
             if not found and frame.depth_m is not None and _class_hsv(cls)[1] < self.settings.neutral_saturation:
                 # A white target beyond the depth camera's range has no depth either: colour alone.
                 found = self._detect_class(frame, cls, self._mask(hue, sat, val, cls, None))

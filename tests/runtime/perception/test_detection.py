@@ -113,3 +113,15 @@ def test_make_detector_builds_the_sim_detector_for_the_plan_classes():
 
 def test_coco_names_map_to_the_project_classes():
     assert canonical_class('Airplane') == 'plane' and canonical_class('person') == 'person'
+
+
+def test_sim_detector_tells_a_cactus_from_a_forest_floor_of_nearly_the_same_hue():
+    # Cactus hue 125°, forest floor 112°: both inside the hue tolerance; the floor is one of
+    # the image's dominant colours, and its pixels are nearer to it than to the cactus colour.
+    cactus = replace(person('cactus'), cls='cactus', height_m=1.5, width_m=1.0)
+    frame = render([Body('cactus', (0.0, 0.0, 0.75), 1.5, 1.0)], CAM, look_at(CAM, (0.0, 0.0, 0.75)),
+                   ground_rgb=(44, 82, 38))
+    (det,) = SimColorDetector([cactus]).detect(frame)
+    u, v, z = project(np.array([0.0, 0.0, 0.75]), CAM, frame.R_wc, frame.K)
+    assert abs(0.5 * (det.u_min_px + det.u_max_px) - u) < 3.0
+    assert det.v_max_px - det.v_min_px == pytest.approx(frame.K[1, 1] * 1.5 / z, abs=6.0)
