@@ -26,7 +26,10 @@ Use::
 How a frame becomes an estimate (paper §VI):
 
 1. ``detection``: boxes of the scripted classes (``SimColorDetector`` for the simulator's
-   frames, ``HogPersonDetector`` for real footage, ``YoloOnnxDetector`` for a user's model).
+   frames: hue/saturation per class colour with the image's brightness normalised, the
+   image's dominant colours as background, depth to part a white target from the sky, and a
+   size check against the depth; ``HogPersonDetector`` for real footage; ``YoloOnnxDetector``
+   for a user's model).
 2. ``depth``: ρ = median over the box's rows of each row's minimum valid depth (eq. depth);
    the centre pixel and depth are the box centre and ρ corrected by the class's body model
    (``body``) placed at the target's current heading: the plan tracks the centre of the
@@ -34,7 +37,8 @@ How a frame becomes an estimate (paper §VI):
    the box is what is visible (cut by the image border, extended by a wing).  Then
    p = ρ K⁻¹ [u v 1]ᵀ with the K of the frame's camera, to the world with the frame's pose.
    The measurement's covariance is long along the ray and grows with the heading's
-   uncertainty.
+   uncertainty.  Without valid depth (beyond the depth camera's range) the target is ranged by
+   its apparent height instead, with a larger uncertainty.
 3. ``association``: squared Mahalanobis gate (χ², 3 dof, 99.9 %) and
    ``scipy.optimize.linear_sum_assignment`` per frame; a track that no detection fits takes
    one in a wider gate as a manoeuvre (its velocity uncertainty is reopened).
