@@ -57,7 +57,7 @@ class Controller:
             raise MpcError(msg)
         self._occluders = occluders(plan)
         self._pairs = occlusion_pairs(plan)
-        self._lbx, self._ubx, self._lbu, self._ubu = bounds(plan)
+        _, _, self._lbu, self._ubu = bounds(plan)
         self._window_of: dict[int, tuple[int, ...]] = {}
         self._problems: dict[tuple[int, ...], Problem] = {}
         self._paths: dict[tuple[int, ...], SolverPath] = {}
@@ -99,17 +99,18 @@ class Controller:
         occ = self._occlusion_coefficients(x_init, target_p[0], target_R[0], seg_idx)
         params = problem.pack_params(x_init, t_steps, masks, target_p, target_R, occ)
 
+        lbg = self._collision_bounds(problem, x_init, target_p)
         X0, U0 = self._initial_guess(t_s, x_init)
         w0 = problem.pack_w(X0, U0)
         warm = self._prev is not None and not self._prev_fallback
-        out = path.solve(w0, params, x_init, warm=warm)
-        ok, X, U, report = self._accept(problem, out, params, x_init)
+        out = path.solve(w0, params, x_init, warm=warm, lbg=lbg)
+        ok, X, U, report = self._accept(problem, out, params, x_init, lbg)
         iterations, solve_time = out.iterations, out.wall_time_s
         if not ok and warm and solve_time < 0.5 * self.plan.controller.max_cpu_time_s:
             # The warm-start settings keep the barrier small; a hard tick may need the default ones
             # (retried only while the tick's time budget allows).
-            out = path.solve(w0, params, x_init, warm=False)
-            ok, X, U, report = self._accept(problem, out, params, x_init)
+            out = path.solve(w0, params, x_init, warm=False, lbg=lbg)
+            ok, X, U, report = self._accept(problem, out, params, x_init, lbg)
             iterations, solve_time = iterations + out.iterations, solve_time + out.wall_time_s
         w = out.w
         if ok:
@@ -146,17 +147,45 @@ class Controller:
             segments=tuple(plan.segments[s].name for s in seg_idx),
         )
 
-    def _accept(self, problem: Problem, out: SolveOutput, params: np.ndarray,
-                x_init: np.ndarray) -> tuple[bool, np.ndarray, np.ndarray, tuple[Any, Any, Any]]:
+    def _collision_bounds(self, problem: Problem, x_init: np.ndarray, target_p: np.ndarray) -> np.ndarray:
+        """Constraint lower bounds, with collision rows relaxed where the drone is already too close.
+
+        A drone found inside d_min (a tracking error, a target stepping closer) would make the
+        problem infeasible and the fallback would hold it there.  Instead each such row asks only
+        for what is reachable: the current distance, less the approach at the current closing
+        speed for two steps, plus a quarter of a_max·t² from step 2 on, up to the full radius.
+        """
+        lbg = problem.lbg.copy()
+        p0, v0 = x_init[dyn.P], x_init[dyn.V]
+        a_max = self.plan.drone.acceleration_max_m_s2
+        for row in problem.collision_rows:
+            if row.target_index is not None:
+                away = p0 - target_p[0, row.target_index]
+                v_rel = v0 - (target_p[1, row.target_index] - target_p[0, row.target_index]) / self.dt
+            else:
+                obs = self.plan.obstacles[row.obstacle_index or 0]
+                away = np.array([p0[0] - obs.position_world[0], p0[1] - obs.position_world[1], 0.0])
+                v_rel = np.array([v0[0], v0[1], 0.0])
+            d0 = float(np.linalg.norm(away))
+            if d0 >= row.radius_m:
+                continue
+            closing = max(0.0, -float(v_rel @ away) / max(d0, 1e-9))
+            reach = d0 - 2 * self.dt * closing + 0.25 * a_max * ((row.step - 1) * self.dt) ** 2
+            allowed = min(row.radius_m, max(0.1 * row.radius_m, reach))
+            lbg[row.row] = (allowed / row.radius_m) ** 2
+        return lbg
+
+    def _accept(self, problem: Problem, out: SolveOutput, params: np.ndarray, x_init: np.ndarray,
+                lbg: np.ndarray) -> tuple[bool, np.ndarray, np.ndarray, tuple[Any, Any, Any]]:
         """Whether a solver answer is usable: finite and within every bound and constraint."""
         X, U = problem.unpack_w(np.where(np.isfinite(out.w), out.w, 0.0), x_init)
         if out.status not in (SolveStatus.SUCCESS, SolveStatus.MAX_ITERATIONS) or not np.all(np.isfinite(out.w)):
             return False, X, U, (None, None, None)
         report = problem.report(out.w, params)
         g = np.asarray(report[2], float).ravel()
-        viol = max(float(np.max(np.concatenate([problem.lbg - g, g - problem.ubg, [0.0]]))),
-                   float(np.max(self._lbx - X[1:])), float(np.max(X[1:] - self._ubx)),
-                   float(np.max(self._lbu - U)), float(np.max(U - self._ubu)))
+        lbw, ubw = problem.bounds_with_initial_state(x_init)
+        viol = max(float(np.max(np.concatenate([lbg - g, g - problem.ubg, [0.0]]))),
+                   float(np.max(np.concatenate([lbw - out.w, out.w - ubw, [0.0]]))))
         return bool(np.isfinite(viol) and viol <= FEASIBILITY_TOL), X, U, report
 
     def _target_params(self, predictions: Mapping[str, TargetPrediction]) -> tuple[np.ndarray, np.ndarray]:

@@ -48,7 +48,10 @@ short horizon steers into a constraint it can no longer satisfy one tick later);
 (eq. occ): for a pair (i, j) whose boxes at k_0 overlap vertically with i fully left of j, box
 i's right edge stays left of box j's left edge, a linear inequality in pixels (normalised by
 the image width) switched on per step by a parameter (the controller chooses the rule, see
-``controller.py``).  Bounds and path constraints apply from step 1 on.
+``controller.py``).  Bounds and path constraints apply from step 1 on, except those on the
+position alone (geofence, collision), which start at step 2: p_1 = p_0 + ΔT v_0 does not
+depend on any input, so with a measured state a few cm inside an active bound they would make
+the problem infeasible without making anything safer.
 """
 
 from __future__ import annotations
@@ -139,6 +142,17 @@ def occlusion_pairs(plan: Plan) -> tuple[tuple[int, int], ...]:
 
 
 @dataclass(frozen=True)
+class CollisionRow:
+    """One collision row of g: (distance / radius)² ≥ lower bound at step ``step``."""
+
+    row: int
+    step: int
+    target_index: int | None  # into plan.targets (3-D distance to the centre)
+    obstacle_index: int | None  # into plan.obstacles (horizontal distance to the axis)
+    radius_m: float  # d_min (+ obstacle radius), without the terminal braking margin
+
+
+@dataclass(frozen=True)
 class StepParams:
     """Index layout of one step's parameter block."""
 
@@ -168,6 +182,8 @@ class Problem:
     costs: ca.Function
     #: constraints(w, p) -> g, to check a returned point against lbg/ubg.
     constraints: ca.Function
+    #: The collision rows of g (their lower bound is relaxed when the drone is already too close).
+    collision_rows: tuple[CollisionRow, ...]
     #: objective(w, p) -> the objective in paper units (without OBJECTIVE_SCALE).
     objective: ca.Function
     #: report(w, p) -> (costs, objective, g) in one evaluation, for the controller's checks.
@@ -329,6 +345,8 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
     ubg: list[np.ndarray] = []
     equality: list[bool] = []
 
+    collision_rows: list[CollisionRow] = []
+
     def add(expr: Any, lo: Any, hi: Any, eq: bool) -> None:
         """Append constraint rows lo ≤ expr ≤ hi."""
         n = expr.numel()
@@ -377,15 +395,21 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
             add(ca.dot(v, v) / drone.velocity_max_m_s**2, -np.inf, 1.0, False)
             p = x[dyn.P]
             dmin = drone.safety_distance_m
-            for tgt in targets:
+            # p_1 = p_0 + ΔT v_0 is fixed by the measured state: a constraint on it alone can only
+            # make the problem infeasible (a tracking error of a few cm against an active bound),
+            # so position-only constraints start at step 2 (where ΔT² a_0 can still correct).
+            position_rows = k >= 2 or N == 1
+            for i, tgt in enumerate(targets if position_rows else ()):
                 d = p - tp[tgt.name]
                 radius = dmin
                 if k == N:
                     radius = dmin + _braking_margin(v - (tp[tgt.name] - prev_tp[tgt.name]) / dt, d, dt, drone)
+                collision_rows.append(CollisionRow(len(equality), k, i, None, dmin))
                 add(ca.dot(d, d) / radius**2, 1.0, np.inf, False)
-            for obs in plan.obstacles:
+            for j, obs in enumerate(plan.obstacles if position_rows else ()):
                 d = p[0:2] - ca.DM(obs.position_world[0:2])
                 radius = dmin + obs.radius_m
+                collision_rows.append(CollisionRow(len(equality), k, None, j, radius))
                 if k == N:
                     radius = radius + _braking_margin(ca.vertcat(v[0], v[1], 0.0), ca.vertcat(d, 0.0), dt, drone)
                 add(ca.dot(d, d) / radius**2, 1.0, np.inf, False)
@@ -407,12 +431,15 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
                     add(row, 0.0, np.inf, False)
 
     w_parts, lbw_parts, ubw_parts = [], [], []
+    lbx1, ubx1 = lbx.copy(), ubx.copy()
+    if N > 1:
+        lbx1[dyn.P], ubx1[dyn.P] = -np.inf, np.inf  # the geofence, like collision, from step 2 on
     inf = np.full(dyn.NX, np.inf)
     for k in range(N + 1):
         if k > 0 or lifted:
             w_parts.append(X[k])
-            lbw_parts.append(-inf if k == 0 else lbx)
-            ubw_parts.append(inf if k == 0 else ubx)
+            lbw_parts.append(-inf if k == 0 else lbx1 if k == 1 else lbx)
+            ubw_parts.append(inf if k == 0 else ubx1 if k == 1 else ubx)
         if k < N:
             w_parts.append(U[k])
             lbw_parts.append(lbu)
@@ -435,6 +462,7 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
         step_params=sp,
         costs=costs,
         constraints=constraints,
+        collision_rows=tuple(collision_rows),
         objective=objective_fn,
         report=report,
         horizon_steps=N,
@@ -465,6 +493,6 @@ def pack(X: np.ndarray, U: np.ndarray) -> np.ndarray:
     return np.concatenate(parts)
 
 
-__all__ = ['FOCAL_UNIT_M', 'INPUT_WEIGHT', 'LEVEL_TOL', 'LEVEL_WEIGHT', 'OBJECTIVE_SCALE', 'Occluder', 'Problem', 'StepParams',
+__all__ = ['CollisionRow', 'FOCAL_UNIT_M', 'INPUT_WEIGHT', 'LEVEL_TOL', 'LEVEL_WEIGHT', 'OBJECTIVE_SCALE', 'Occluder', 'Problem', 'StepParams',
            'bounds', 'build_problem', 'input_scale', 'occluders', 'occlusion_pairs', 'pack', 'unpack',
            'viewpoint_rotation_tc']

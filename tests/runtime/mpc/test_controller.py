@@ -35,15 +35,24 @@ def test_non_finite_vehicle_state_is_an_error():
         Controller(plan).step(0.0, veh, predictions(plan, 0.0))
 
 
-def _inside_safety_distance():
-    # 1 m from the actor with d_min = 2 m: no plan can satisfy the collision constraint at step 1.
+def _below_the_geofence():
+    # 0.3 m under the geofence floor at rest: by step 2 the drone can climb only ΔT²·a_max = 9 cm.
     plan = cowboy_shot_plan()
-    veh = replace(start_vehicle(plan), p_world=np.array([0.0, -1.0, 0.9]), v_world=np.array([0.0, 0.5, 0.0]))
+    veh = replace(start_vehicle(plan), p_world=np.array([3.0, -12.0, 0.2]), v_world=np.array([0.0, 0.5, 0.0]))
     return plan, veh
 
 
+def test_drone_found_inside_d_min_is_steered_out_instead_of_failing():
+    plan = cowboy_shot_plan()
+    veh = replace(start_vehicle(plan), p_world=np.array([0.0, -1.2, 0.9]))  # 1.2 m from the actor, d_min 2 m
+    res = Controller(plan).step(0.0, veh, predictions(plan, 0.0))
+    assert res.status is SolveStatus.SUCCESS and not res.fallback
+    d = np.linalg.norm(res.p_world - np.array([0.0, 0.0, 0.9]), axis=1)
+    assert d[-1] > d[0] + 0.2
+
+
 def test_infeasible_solve_reports_its_status_and_falls_back():
-    plan, veh = _inside_safety_distance()
+    plan, veh = _below_the_geofence()
     res = Controller(plan).step(0.0, veh, predictions(plan, 0.0))
     assert res.fallback
     assert res.status is not SolveStatus.SUCCESS
@@ -51,7 +60,7 @@ def test_infeasible_solve_reports_its_status_and_falls_back():
 
 
 def test_fallback_without_a_previous_plan_brakes_from_the_current_state():
-    plan, veh = _inside_safety_distance()
+    plan, veh = _below_the_geofence()
     res = Controller(plan).step(0.0, veh, predictions(plan, 0.0))
     np.testing.assert_allclose(res.p_world[0], veh.p_world)
     np.testing.assert_allclose(res.v_world[0], veh.v_world)
@@ -62,7 +71,7 @@ def test_fallback_without_a_previous_plan_brakes_from_the_current_state():
 
 
 def test_fallback_plan_is_finite():
-    plan, veh = _inside_safety_distance()
+    plan, veh = _below_the_geofence()
     res = Controller(plan).step(0.0, veh, predictions(plan, 0.0))
     for a in (res.p_world, res.v_world, res.R_wc, res.focal_length_m, res.acceleration_world):
         assert np.all(np.isfinite(a))
@@ -76,10 +85,10 @@ def test_fallback_after_a_good_tick_replays_the_previous_plan_from_the_current_s
     good = ctrl.step(0.0, veh, predictions(plan, 0.0))
     assert not good.fallback
     moved = good.state_at(1)
-    # The next tick is infeasible (the actor suddenly 1 m away): the previous plan is replayed.
-    pred = predictions(plan, 0.3)
-    pred['actor'] = replace(pred['actor'], p_world=pred['actor'].p_world * 0 + moved.p_world + [0.0, 1.0, 0.0])
-    res = ctrl.step(0.3, moved, pred)
+    # The next tick is infeasible (the drone reported under the geofence floor): the previous plan
+    # is replayed from the reported state.
+    moved = replace(moved, p_world=moved.p_world * [1.0, 1.0, 0.0] + [0.0, 0.0, 0.2])
+    res = ctrl.step(0.3, moved, predictions(plan, 0.3))
     assert res.fallback
     np.testing.assert_allclose(res.p_world[0], moved.p_world)
     np.testing.assert_allclose(res.acceleration_world[:-1], good.acceleration_world[1:], atol=1e-12)
