@@ -15,8 +15,6 @@ import pytest
 from runtime.perception import TrackStatus
 from tests.runtime.perception.simrun import abeam, example_plan, look_from, rmse, run
 
-pytest.importorskip('runtime.sim.renderer')
-
 
 def _turn_times(plan) -> list[float]:
     """Plan times (s) at which the plane reaches each inner waypoint (where it turns)."""
