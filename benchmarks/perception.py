@@ -26,7 +26,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from runtime.frame import CameraFrame  # noqa: E402
-from runtime.perception import HogPersonDetector, SimColorDetector, Tracker  # noqa: E402
+from runtime.perception import DetectorUnavailableError, HogPersonDetector, SimColorDetector, Tracker  # noqa: E402
 from runtime.sim.renderer import Renderer  # noqa: E402
 from runtime.sim.scene import Scene  # noqa: E402
 from runtime.state import VehicleState  # noqa: E402
@@ -93,10 +93,15 @@ def main(argv: list[str] | None = None) -> int:
         'load_average_before': [round(x, 2) for x in os.getloadavg()],
         'sim_detector_plane': time_steps(plane, SimColorDetector(plane.targets), plane_frames),
         'sim_detector_two_persons': time_steps(persons, SimColorDetector(persons.targets), person_frames),
-        'hog_two_persons': time_steps(persons, HogPersonDetector(), person_frames),
+    }
+    try:
+        out['hog_two_persons'] = time_steps(persons, HogPersonDetector(), person_frames)
+    except DetectorUnavailableError as exc:
+        out['hog_two_persons'] = {'unavailable': str(exc)}
+    out.update({
         'load_average_after': [round(x, 2) for x in os.getloadavg()],
         'paper_perception_ms': {'mean': 373, 'std': 104, 'board': 'embedded (YOLO)'},
-    }
+    })
     text = json.dumps(out, indent=1)
     print(text)
     if args.out is not None:

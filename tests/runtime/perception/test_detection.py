@@ -10,11 +10,22 @@ import pytest
 
 from runtime.frame import CameraFrame
 from runtime.optics import project
-from runtime.perception import HogPersonDetector, PerceptionError, SimColorDetector, canonical_class, make_detector
+from runtime.perception import (
+    DetectorUnavailableError,
+    HogPersonDetector,
+    PerceptionError,
+    SimColorDetector,
+    canonical_class,
+    make_detector,
+)
 from tests.plans import cowboy_shot_plan, person
 from tests.runtime.perception.synthetic import Body, look_at, render
 
 CAM = np.array([0.0, -10.0, 2.0])
+
+#: OpenCV 5 moved HOG out of the main wheel: it needs opencv-contrib-python-headless.
+requires_hog = pytest.mark.skipif(not hasattr(cv2, 'HOGDescriptor'),
+                                  reason='this OpenCV build has no HOGDescriptor (opencv-contrib-python-headless has)')
 ACTOR = Body('person', (0.0, 0.0, 0.9), 1.8, 0.5)
 
 
@@ -73,6 +84,7 @@ def _silhouette(scale=1.0, size=(360, 640)):
     return CameraFrame(0.0, 'perception', img, None, np.eye(3), np.eye(3), np.zeros(3))
 
 
+@requires_hog
 def test_hog_finds_a_pedestrian_figure_around_its_body():
     (det,) = HogPersonDetector().detect(_silhouette())
     assert det.cls == 'person' and det.score > 0.5
@@ -80,12 +92,14 @@ def test_hog_finds_a_pedestrian_figure_around_its_body():
     assert det.u_min_px < 268 and det.u_max_px > 332 and det.v_min_px < 56 and det.v_max_px > 270
 
 
+@requires_hog
 def test_hog_finds_nothing_in_a_blank_image():
     blank = CameraFrame(0.0, 'perception', np.full((360, 640, 3), 200, np.uint8), None, np.eye(3), np.eye(3),
                         np.zeros(3))
     assert HogPersonDetector().detect(blank) == []
 
 
+@requires_hog
 def test_hog_upscale_finds_a_small_figure_and_reports_image_pixels():
     small = _silhouette(scale=0.35)  # 80 px tall: too small for HOG's 64 × 128 px window
     assert HogPersonDetector().detect(small) == []
@@ -93,6 +107,12 @@ def test_hog_upscale_finds_a_small_figure_and_reports_image_pixels():
     # The figure spans u 287..313, v 65..142 px of the original image (720..790 upscaled).
     assert det.u_min_px < 287 and det.u_max_px > 313 and det.v_min_px < 65 and det.v_max_px > 142
     assert det.u_max_px < 400
+
+
+def test_hog_without_the_opencv_module_says_what_to_install(monkeypatch):
+    monkeypatch.delattr(cv2, 'HOGDescriptor', raising=False)
+    with pytest.raises(DetectorUnavailableError, match='install opencv-contrib-python-headless'):
+        HogPersonDetector()
 
 
 def test_make_detector_refuses_hog_for_a_script_without_persons():
