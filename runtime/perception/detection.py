@@ -350,7 +350,8 @@ def letterbox(rgb: NDArray[np.uint8], width_px: int, height_px: int,
     return out, Letterbox(scale, float(pad_u), float(pad_v))
 
 
-def decode_yolo(output: NDArray[np.floating], n_classes: int) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+def decode_yolo(output: NDArray[np.floating], n_classes: int
+                ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
     """Candidate boxes (n, 4) xyxy in input pixels, scores (n,) and class ids (n,) of a YOLO output.
 
     Layouts: YOLOv5/v7 (1, n, 5 + C) rows [cx, cy, w, h, objectness, C class scores] (score =

@@ -230,7 +230,8 @@ class Tracker:
         self._last_t_s = t_s
         return self._answer(t_s, measured, kept)
 
-    def _measure_pairs(self, frame: CameraFrame | None, kept: tuple[Detection, ...]) -> dict[tuple[int, int], Measurement]:
+    def _measure_pairs(self, frame: CameraFrame | None, kept: tuple[Detection, ...]
+                       ) -> dict[tuple[int, int], Measurement]:
         """The measured centre for each (track, detection) pair of one class.
 
         The centre depends on the target's size and heading, so two targets of one class may

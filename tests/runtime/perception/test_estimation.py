@@ -7,7 +7,14 @@ import math
 import numpy as np
 import pytest
 
-from runtime.perception import OrientationEstimator, PerceptionError, TargetFilter, point_world, rotation_from_velocity, yaw_of
+from runtime.perception import (
+    OrientationEstimator,
+    PerceptionError,
+    TargetFilter,
+    point_world,
+    rotation_from_velocity,
+    yaw_of,
+)
 from runtime.state import TargetState, yaw_rotation
 from tests.plans import person
 
