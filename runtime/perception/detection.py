@@ -166,7 +166,7 @@ class SimColorDetector:
             dh = np.minimum(dh, 360.0 - dh)
             m = (dh <= s.hue_tol_deg) & (sat >= s.saturation_min_fraction * s0) & (val >= s.value_min)
             if feat is not None and background is not None and len(background):
-                ref = _features(np.float32(h0), np.float32(s0), np.float32(v0)).reshape(3)
+                ref = _features(*(np.array([x], np.float32) for x in (h0, s0, v0))).reshape(3)
                 far = np.linalg.norm(background[:, :2] - ref[:2], axis=1) > s.background_chroma_min
                 if far.any() and m.any():
                     f = feat[m]
