@@ -33,6 +33,8 @@ from shotlang.plan import Plan
 
 #: Largest constraint violation accepted in a returned solution (scaled constraint units).
 FEASIBILITY_TOL = 1e-4
+#: A measured state this far (m) on the wrong side of a collision or geofence bound relaxes it.
+RELAX_TRIGGER_M = 1e-3
 #: Boxes closer than this (px) still count as side by side when the occlusion rule is chosen.
 OCCLUSION_TOUCH_PX = 2.0
 
@@ -99,18 +101,18 @@ class Controller:
         occ = self._occlusion_coefficients(x_init, target_p[0], target_R[0], seg_idx)
         params = problem.pack_params(x_init, t_steps, masks, target_p, target_R, occ)
 
-        lbg = self._collision_bounds(problem, x_init, target_p)
+        lbg, lbw, ubw = self._relaxed_bounds(problem, x_init, target_p)
         X0, U0 = self._initial_guess(t_s, x_init)
         w0 = problem.pack_w(X0, U0)
         warm = self._prev is not None and not self._prev_fallback
-        out = path.solve(w0, params, x_init, warm=warm, lbg=lbg)
-        ok, X, U, report = self._accept(problem, out, params, x_init, lbg)
+        out = path.solve(w0, params, lbg, lbw, ubw, warm=warm)
+        ok, X, U, report = self._accept(problem, out, params, x_init, lbg, lbw, ubw)
         iterations, solve_time = out.iterations, out.wall_time_s
         if not ok and warm and solve_time < 0.5 * self.plan.controller.max_cpu_time_s:
             # The warm-start settings keep the barrier small; a hard tick may need the default ones
             # (retried only while the tick's time budget allows).
-            out = path.solve(w0, params, x_init, warm=False, lbg=lbg)
-            ok, X, U, report = self._accept(problem, out, params, x_init, lbg)
+            out = path.solve(w0, params, lbg, lbw, ubw, warm=False)
+            ok, X, U, report = self._accept(problem, out, params, x_init, lbg, lbw, ubw)
             iterations, solve_time = iterations + out.iterations, solve_time + out.wall_time_s
         w = out.w
         if ok:
@@ -147,17 +149,25 @@ class Controller:
             segments=tuple(plan.segments[s].name for s in seg_idx),
         )
 
-    def _collision_bounds(self, problem: Problem, x_init: np.ndarray, target_p: np.ndarray) -> np.ndarray:
-        """Constraint lower bounds, with collision rows relaxed where the drone is already too close.
+    def _relaxed_bounds(self, problem: Problem, x_init: np.ndarray,
+                        target_p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(lbg, lbw, ubw) with the collision and geofence bounds of the first steps made reachable.
 
-        A drone found inside d_min (a tracking error, a target stepping closer) would make the
-        problem infeasible and the fallback would hold it there.  Instead each such row asks only
-        for what is reachable: the current distance, less the approach at the current closing
-        speed for two steps, plus a quarter of a_max·t² from step 2 on, up to the full radius.
+        A drone measured inside d_min or outside the geofence (a tracking error, a target stepping
+        closer) would make the problem infeasible and the fallback would hold it there.  Each such bound at step k asks only for
+        what is reachable: the current distance, less the approach at the current speed over k
+        steps, plus ½ a_max (kΔT)² won by accelerating straight away from it, never more than the
+        bound itself (so a bound that can be met is never relaxed).
         """
         lbg = problem.lbg.copy()
+        lbw, ubw = problem.bounds_with_initial_state(x_init)
         p0, v0 = x_init[dyn.P], x_init[dyn.V]
         a_max = self.plan.drone.acceleration_max_m_s2
+
+        def reach(distance: float, closing: float, k: int) -> float:
+            # Full acceleration away from the bound for k steps (exact for the ZOH model).
+            return distance - k * self.dt * closing + 0.5 * a_max * (k * self.dt) ** 2
+
         for row in problem.collision_rows:
             if row.target_index is not None:
                 away = p0 - target_p[0, row.target_index]
@@ -167,23 +177,34 @@ class Controller:
                 away = np.array([p0[0] - obs.position_world[0], p0[1] - obs.position_world[1], 0.0])
                 v_rel = np.array([v0[0], v0[1], 0.0])
             d0 = float(np.linalg.norm(away))
-            if d0 >= row.radius_m:
-                continue
             closing = max(0.0, -float(v_rel @ away) / max(d0, 1e-9))
-            reach = d0 - 2 * self.dt * closing + 0.25 * a_max * ((row.step - 1) * self.dt) ** 2
-            allowed = min(row.radius_m, max(0.1 * row.radius_m, reach))
-            lbg[row.row] = (allowed / row.radius_m) ** 2
-        return lbg
+            allowed = reach(d0, closing, row.step)
+            if d0 < row.radius_m - RELAX_TRIGGER_M and allowed < row.radius_m:
+                lbg[row.row] = (max(0.1 * row.radius_m, allowed) / row.radius_m) ** 2
+        fence = self.plan.drone.geofence
+        stride = dyn.NX + dyn.NU
+        offset = 0 if problem.lifted_initial_state else -dyn.NX
+        for k in range(1, self.N + 1):
+            base = k * stride + offset
+            for axis in range(3):
+                lo, hi = fence.min_world[axis], fence.max_world[axis]
+                below = reach(p0[axis] - lo, max(0.0, -v0[axis]), k)
+                above = reach(hi - p0[axis], max(0.0, v0[axis]), k)
+                if p0[axis] < lo - RELAX_TRIGGER_M and below < 0.0:
+                    lbw[base + axis] = lo + below
+                if p0[axis] > hi + RELAX_TRIGGER_M and above < 0.0:
+                    ubw[base + axis] = hi - above
+        return lbg, lbw, ubw
 
     def _accept(self, problem: Problem, out: SolveOutput, params: np.ndarray, x_init: np.ndarray,
-                lbg: np.ndarray) -> tuple[bool, np.ndarray, np.ndarray, tuple[Any, Any, Any]]:
+                lbg: np.ndarray, lbw: np.ndarray,
+                ubw: np.ndarray) -> tuple[bool, np.ndarray, np.ndarray, tuple[Any, Any, Any]]:
         """Whether a solver answer is usable: finite and within every bound and constraint."""
         X, U = problem.unpack_w(np.where(np.isfinite(out.w), out.w, 0.0), x_init)
         if out.status not in (SolveStatus.SUCCESS, SolveStatus.MAX_ITERATIONS) or not np.all(np.isfinite(out.w)):
             return False, X, U, (None, None, None)
         report = problem.report(out.w, params)
         g = np.asarray(report[2], float).ravel()
-        lbw, ubw = problem.bounds_with_initial_state(x_init)
         viol = max(float(np.max(np.concatenate([lbg - g, g - problem.ubg, [0.0]]))),
                    float(np.max(np.concatenate([lbw - out.w, out.w - ubw, [0.0]]))))
         return bool(np.isfinite(viol) and viol <= FEASIBILITY_TOL), X, U, report
@@ -303,4 +324,4 @@ class Controller:
         return X, U
 
 
-__all__ = ['FEASIBILITY_TOL', 'OCCLUSION_TOUCH_PX', 'Controller']
+__all__ = ['FEASIBILITY_TOL', 'OCCLUSION_TOUCH_PX', 'RELAX_TRIGGER_M', 'Controller']

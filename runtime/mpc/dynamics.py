@@ -69,17 +69,23 @@ def expm_so3(w: Any, max_angle_rad: float = math.inf) -> Any:
 def step(x: Any, u: Any, dt_s: float, omega_max_rad_s: float = math.inf) -> Any:
     """x_{k+1} from x_k and u_k over ΔT (paper eqs. dynamics_drone1, dynamics_drone2, dynamics_camera1).
 
+    Position uses the exact zero-order-hold discretisation of the double integrator,
+    p_{k+1} = p_k + ΔT v_k + ½ΔT² a_k.  The paper's eq. dynamics_drone1 drops the ½ΔT² a_k
+    term; then p_{k+1} ignores a_k and the planned (p, v) pairs are not reachable by a
+    continuous low-level controller (a jerk-limited tracker of them runs the wrong way).
+
     ``omega_max_rad_s`` is the per-axis bound on Ω, if any (it lets the graph be smaller).
     """
     if isinstance(x, ca.SX | ca.MX) or isinstance(u, ca.SX | ca.MX):
         p, v, Rk = x[P], x[V], ca.reshape(x[R], 3, 3)
         R_next = Rk @ expm_so3(dt_s * u[OMEGA], max_angle_rad=dt_s * omega_max_rad_s * math.sqrt(3.0))
-        return ca.vertcat(p + dt_s * v, v + dt_s * u[ACC], ca.reshape(R_next, 9, 1), x[15:18] + dt_s * u[RATES])
+        return ca.vertcat(p + dt_s * v + 0.5 * dt_s**2 * u[ACC], v + dt_s * u[ACC], ca.reshape(R_next, 9, 1),
+                          x[15:18] + dt_s * u[RATES])
     x = np.asarray(x, dtype=float)
     u = np.asarray(u, dtype=float)
     Rk = x[R].reshape(3, 3, order='F')
     R_next = Rk @ expm_so3(dt_s * u[OMEGA])
-    return np.concatenate([x[P] + dt_s * x[V], x[V] + dt_s * u[ACC], R_next.reshape(9, order='F'),
+    return np.concatenate([x[P] + dt_s * x[V] + 0.5 * dt_s**2 * u[ACC], x[V] + dt_s * u[ACC], R_next.reshape(9, order='F'),
                            x[15:18] + dt_s * u[RATES]])
 
 

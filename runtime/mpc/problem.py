@@ -48,10 +48,10 @@ short horizon steers into a constraint it can no longer satisfy one tick later);
 (eq. occ): for a pair (i, j) whose boxes at k_0 overlap vertically with i fully left of j, box
 i's right edge stays left of box j's left edge, a linear inequality in pixels (normalised by
 the image width) switched on per step by a parameter (the controller chooses the rule, see
-``controller.py``).  Bounds and path constraints apply from step 1 on, except those on the
-position alone (geofence, collision), which start at step 2: p_1 = p_0 + ΔT v_0 does not
-depend on any input, so with a measured state a few cm inside an active bound they would make
-the problem infeasible without making anything safer.
+``controller.py``).  Bounds and path constraints apply from step 1 on; the controller relaxes
+the geofence and collision bounds of the first steps to what is reachable when the measured
+state is (or is about to be) on the wrong side of them, so a tracking error never makes the
+problem infeasible.
 """
 
 from __future__ import annotations
@@ -395,18 +395,14 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
             add(ca.dot(v, v) / drone.velocity_max_m_s**2, -np.inf, 1.0, False)
             p = x[dyn.P]
             dmin = drone.safety_distance_m
-            # p_1 = p_0 + ΔT v_0 is fixed by the measured state: a constraint on it alone can only
-            # make the problem infeasible (a tracking error of a few cm against an active bound),
-            # so position-only constraints start at step 2 (where ΔT² a_0 can still correct).
-            position_rows = k >= 2 or N == 1
-            for i, tgt in enumerate(targets if position_rows else ()):
+            for i, tgt in enumerate(targets):
                 d = p - tp[tgt.name]
                 radius = dmin
                 if k == N:
                     radius = dmin + _braking_margin(v - (tp[tgt.name] - prev_tp[tgt.name]) / dt, d, dt, drone)
                 collision_rows.append(CollisionRow(len(equality), k, i, None, dmin))
                 add(ca.dot(d, d) / radius**2, 1.0, np.inf, False)
-            for j, obs in enumerate(plan.obstacles if position_rows else ()):
+            for j, obs in enumerate(plan.obstacles):
                 d = p[0:2] - ca.DM(obs.position_world[0:2])
                 radius = dmin + obs.radius_m
                 collision_rows.append(CollisionRow(len(equality), k, None, j, radius))
@@ -431,15 +427,12 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
                     add(row, 0.0, np.inf, False)
 
     w_parts, lbw_parts, ubw_parts = [], [], []
-    lbx1, ubx1 = lbx.copy(), ubx.copy()
-    if N > 1:
-        lbx1[dyn.P], ubx1[dyn.P] = -np.inf, np.inf  # the geofence, like collision, from step 2 on
     inf = np.full(dyn.NX, np.inf)
     for k in range(N + 1):
         if k > 0 or lifted:
             w_parts.append(X[k])
-            lbw_parts.append(-inf if k == 0 else lbx1 if k == 1 else lbx)
-            ubw_parts.append(inf if k == 0 else ubx1 if k == 1 else ubx)
+            lbw_parts.append(-inf if k == 0 else lbx)
+            ubw_parts.append(inf if k == 0 else ubx)
         if k < N:
             w_parts.append(U[k])
             lbw_parts.append(lbu)

@@ -92,17 +92,17 @@ class SolverPath:
             self._warm = ca.nlpsol('mpc_fatrop_warm', 'fatrop', problem.nlp,
                                    {**opts, 'fatrop': {**fatrop, **_WARM_FATROP}})
 
-    def solve(self, w0: np.ndarray, params: np.ndarray, x_init: np.ndarray, warm: bool = False,
-              lbg: np.ndarray | None = None) -> SolveOutput:
-        """Solve from the initial guess ``w0`` (``warm``: the previous solution shifted) for state ``x_init``.
+    def solve(self, w0: np.ndarray, params: np.ndarray, lbg: np.ndarray, lbw: np.ndarray, ubw: np.ndarray,
+              warm: bool = False) -> SolveOutput:
+        """Solve from the initial guess ``w0`` (``warm``: the previous solution shifted).
 
-        ``lbg`` replaces the problem's constraint lower bounds for this solve (relaxed collision rows).
+        ``lbw``/``ubw`` fix x_0 (see ``Problem.bounds_with_initial_state``); the bounds may be the
+        problem's own or relaxed ones for this tick.
         """
         fn = self._warm if warm else self._cold
         pb = self.problem
-        lbw, ubw = pb.bounds_with_initial_state(x_init)
         t0 = time.perf_counter()
-        sol = fn(x0=w0, p=params, lbx=lbw, ubx=ubw, lbg=pb.lbg if lbg is None else lbg, ubg=pb.ubg)
+        sol = fn(x0=w0, p=params, lbx=lbw, ubx=ubw, lbg=lbg, ubg=pb.ubg)
         wall = time.perf_counter() - t0
         stats = fn.stats()
         if self.kind == 'ipopt':

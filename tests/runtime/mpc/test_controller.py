@@ -35,11 +35,19 @@ def test_non_finite_vehicle_state_is_an_error():
         Controller(plan).step(0.0, veh, predictions(plan, 0.0))
 
 
-def _below_the_geofence():
-    # 0.3 m under the geofence floor at rest: by step 2 the drone can climb only ΔT²·a_max = 9 cm.
+def _lens_out_of_range():
+    # The lens reports 10 mm, below the 15 mm minimum: 7 mm/s cannot reach it within one step.
     plan = cowboy_shot_plan()
-    veh = replace(start_vehicle(plan), p_world=np.array([3.0, -12.0, 0.2]), v_world=np.array([0.0, 0.5, 0.0]))
+    veh = replace(start_vehicle(plan), focal_length_m=0.010, v_world=np.array([0.0, 0.5, 0.0]))
     return plan, veh
+
+
+def test_drone_measured_under_the_geofence_floor_climbs_back_instead_of_failing():
+    plan = cowboy_shot_plan()
+    veh = replace(start_vehicle(plan), p_world=np.array([3.0, -12.0, 0.3]))  # floor at 0.5 m
+    res = Controller(plan).step(0.0, veh, predictions(plan, 0.0))
+    assert res.status is SolveStatus.SUCCESS and not res.fallback
+    assert res.p_world[-1, 2] > 0.5
 
 
 def test_drone_found_inside_d_min_is_steered_out_instead_of_failing():
@@ -52,7 +60,7 @@ def test_drone_found_inside_d_min_is_steered_out_instead_of_failing():
 
 
 def test_infeasible_solve_reports_its_status_and_falls_back():
-    plan, veh = _below_the_geofence()
+    plan, veh = _lens_out_of_range()
     res = Controller(plan).step(0.0, veh, predictions(plan, 0.0))
     assert res.fallback
     assert res.status is not SolveStatus.SUCCESS
@@ -60,7 +68,7 @@ def test_infeasible_solve_reports_its_status_and_falls_back():
 
 
 def test_fallback_without_a_previous_plan_brakes_from_the_current_state():
-    plan, veh = _below_the_geofence()
+    plan, veh = _lens_out_of_range()
     res = Controller(plan).step(0.0, veh, predictions(plan, 0.0))
     np.testing.assert_allclose(res.p_world[0], veh.p_world)
     np.testing.assert_allclose(res.v_world[0], veh.v_world)
@@ -71,7 +79,7 @@ def test_fallback_without_a_previous_plan_brakes_from_the_current_state():
 
 
 def test_fallback_plan_is_finite():
-    plan, veh = _below_the_geofence()
+    plan, veh = _lens_out_of_range()
     res = Controller(plan).step(0.0, veh, predictions(plan, 0.0))
     for a in (res.p_world, res.v_world, res.R_wc, res.focal_length_m, res.acceleration_world):
         assert np.all(np.isfinite(a))
@@ -85,9 +93,9 @@ def test_fallback_after_a_good_tick_replays_the_previous_plan_from_the_current_s
     good = ctrl.step(0.0, veh, predictions(plan, 0.0))
     assert not good.fallback
     moved = good.state_at(1)
-    # The next tick is infeasible (the drone reported under the geofence floor): the previous plan
-    # is replayed from the reported state.
-    moved = replace(moved, p_world=moved.p_world * [1.0, 1.0, 0.0] + [0.0, 0.0, 0.2])
+    # The next tick is infeasible (the lens reported out of its range): the previous plan is
+    # replayed from the reported state.
+    moved = replace(moved, focal_length_m=0.010)
     res = ctrl.step(0.3, moved, predictions(plan, 0.3))
     assert res.fallback
     np.testing.assert_allclose(res.p_world[0], moved.p_world)

@@ -51,8 +51,8 @@ def test_step_integrates_position_velocity_and_intrinsics():
     x = dyn.pack_state([1.0, 2.0, 3.0], [0.5, 0.0, -1.0], np.eye(3), 0.035, 8.0, 4.0)
     u = np.array([1.0, -1.0, 0.0, 0.0, 0.0, 0.0, 0.007, -2.0, 0.5])
     x1 = dyn.step(x, u, 0.3)
-    # Paper eq. dynamics_drone1: p+ = p + ΔT v, v+ = v + ΔT a; eq. dynamics_camera1: x_c+ = x_c + ΔT u_c.
-    np.testing.assert_allclose(x1[dyn.P], [1.15, 2.0, 2.7])
+    # Zero-order hold: p+ = p + ΔT v + ½ΔT² a, v+ = v + ΔT a; eq. dynamics_camera1: x_c+ = x_c + ΔT u_c.
+    np.testing.assert_allclose(x1[dyn.P], [1.195, 1.955, 2.7])
     np.testing.assert_allclose(x1[dyn.V], [0.8, -0.3, -1.0])
     np.testing.assert_allclose(x1[15:18], [0.0371, 7.4, 4.15])
 
