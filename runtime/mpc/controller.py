@@ -154,10 +154,10 @@ class Controller:
         """(lbg, lbw, ubw) with the collision and geofence bounds of the first steps made reachable.
 
         A drone measured inside d_min or outside the geofence (a tracking error, a target stepping
-        closer) would make the problem infeasible and the fallback would hold it there.  Each such bound at step k asks only for
-        what is reachable: the current distance, less the approach at the current speed over k
-        steps, plus ½ a_max (kΔT)² won by accelerating straight away from it, never more than the
-        bound itself (so a bound that can be met is never relaxed).
+        closer) would make the problem infeasible and the fallback would hold it there.  Each such
+        bound at step k asks only for what is reachable: the current distance, less the approach
+        at the current speed over k steps, plus ½ a_max (kΔT)² won by accelerating straight away
+        from it, never more than the bound itself.
         """
         lbg = problem.lbg.copy()
         lbw, ubw = problem.bounds_with_initial_state(x_init)
