@@ -73,12 +73,13 @@ def _project_errors() -> tuple[type[BaseException], ...]:
     return tuple(errors)
 
 
-def _estimator(plan: Plan, perception: str, detector: str) -> Estimator:
+def _estimator(plan: Plan, perception: str, detector: str, model_path: str | None,
+               names_path: str | None) -> Estimator:
     if perception == 'truth':
         return TruthEstimator(plan)
     from runtime.perception import Tracker, make_detector
 
-    return ImageEstimator(make_detector(detector, plan), Tracker(plan))
+    return ImageEstimator(make_detector(detector, plan, model_path, names_path), Tracker(plan))
 
 
 class _Progress:
@@ -117,14 +118,16 @@ def _bag_callback(plan: Plan, path: Path, images: bool) -> tuple[Callable[[Tick]
 def dry_run(plan: Plan, out_dir: Path | str, seed: int = 0, video: bool = True, perception: Perception = 'truth',
             record_bag: bool = True, progress: bool = True, duration_s: float | None = None,
             detector: str = 'sim', video_fps: float = VIDEO_FPS, solver: str | None = None,
-            bag_images: bool = False, render_scale: float = 1.0) -> DryRunResult:
+            bag_images: bool = False, render_scale: float = 1.0, model_path: str | None = None,
+            names_path: str | None = None) -> DryRunResult:
     """Fly ``plan`` in the simulator and write report.html, summary.json, preview.mp4, key frames.
 
     ``duration_s`` flies only the first seconds of the shot (tests, quick looks); ``solver``
     overrides the plan's solver choice; ``record_bag`` also writes the flight as a ROS 2 bag in
     DIR/flight (states, plans and detections; camera images too with ``bag_images``).
     ``render_scale`` < 1 draws the simulator's images at that fraction of their resolution and
-    scales them up (a faster, softer preview).
+    scales them up (a faster, softer preview).  ``model_path`` and ``names_path`` are the ONNX
+    model and class-names file of the 'yolo' detector.
     Raises DryRunError with a one-line message when a stage fails.
     """
     if perception not in PERCEPTIONS:
@@ -151,7 +154,7 @@ def dry_run(plan: Plan, out_dir: Path | str, seed: int = 0, video: bool = True, 
         sim = Simulator(plan, seed=seed, render_scale=render_scale)
         controller = Controller(plan, solver=solver) if solver else Controller(plan)
         lowlevel = LowLevel(plan)
-        estimator = _estimator(plan, perception, detector)
+        estimator = _estimator(plan, perception, detector, model_path, names_path)
         on_tick: list[Callable[[Tick], None]] = []
         bag_path: Path | None = None
         if record_bag:

@@ -36,6 +36,8 @@ def _dry_run_configure(p: argparse.ArgumentParser) -> None:
                         'truth: give the MPC the simulator\'s true target poses')
     p.add_argument('--detector', choices=('sim', 'hog', 'yolo'), default='sim',
                    help='detector for --perception images (default sim: colour and shape)')
+    p.add_argument('--yolo-model', metavar='PATH', help='ONNX model of the yolo detector (YOLOv5/v8 layouts)')
+    p.add_argument('--yolo-names', metavar='PATH', help='class names of the yolo model, one per line')
     p.add_argument('--solver', choices=('ipopt', 'fast'), help='override the script\'s controller.solver')
     p.add_argument('--duration', metavar='TIME', help='fly only the first TIME of the shot, e.g. 10s')
     p.add_argument('--no-bag', action='store_true', help='do not record the flight as a ROS 2 bag')
@@ -94,7 +96,8 @@ def _dry_run(args: argparse.Namespace) -> int:
     try:
         res = dry_run(plan, out, seed=args.seed, video=not args.no_video, perception=args.perception,  # type: ignore[arg-type]
                       record_bag=not args.no_bag, progress=not args.quiet, duration_s=duration_s,
-                      detector=args.detector, solver=args.solver)
+                      detector=args.detector, solver=args.solver, model_path=args.yolo_model,
+                      names_path=args.yolo_names)
     except DryRunError as exc:
         print(f'shot dry-run: error: {exc}', file=sys.stderr)
         return 1
