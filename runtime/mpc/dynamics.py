@@ -35,7 +35,7 @@ def _hat(w: Any, lib: Any) -> Any:
 
 
 def _rodrigues_coefficients(theta2: Any, lib: Any, series_only: bool = False) -> tuple[Any, Any]:
-    """(sinθ/θ, (1 − cosθ)/θ²) of θ² = ‖w‖², smooth through θ = 0 (``series_only``: θ² < 0.25 is known)."""
+    """(sinθ/θ, (1 − cosθ)/θ²) of θ² = ‖w‖², smooth through θ = 0 (``series_only``: θ² < 0.25)."""
     t2 = theta2
     a_series = 1 - t2 / 6 + t2**2 / 120 - t2**3 / 5040 + t2**4 / 362880 - t2**5 / 39916800
     b_series = 0.5 - t2 / 24 + t2**2 / 720 - t2**3 / 40320 + t2**4 / 3628800 - t2**5 / 479001600
@@ -85,7 +85,8 @@ def step(x: Any, u: Any, dt_s: float, omega_max_rad_s: float = math.inf) -> Any:
     u = np.asarray(u, dtype=float)
     Rk = x[R].reshape(3, 3, order='F')
     R_next = Rk @ expm_so3(dt_s * u[OMEGA])
-    return np.concatenate([x[P] + dt_s * x[V] + 0.5 * dt_s**2 * u[ACC], x[V] + dt_s * u[ACC], R_next.reshape(9, order='F'),
+    return np.concatenate([x[P] + dt_s * x[V] + 0.5 * dt_s**2 * u[ACC], x[V] + dt_s * u[ACC],
+                           R_next.reshape(9, order='F'),
                            x[15:18] + dt_s * u[RATES]])
 
 

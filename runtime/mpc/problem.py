@@ -43,8 +43,9 @@ bounds (eq. inputConstraints); state bounds (eq. stateConstraints: geofence, spe
 (eq. collisionConstraints) ‖p − p_t‖ ≥ d_min from every target centre and, horizontally,
 d_min + radius from every obstacle axis (always, for every target and obstacle: d_min is a
 safety bound of C), and at step N that distance plus the braking distance from the closing
-speed s (relative velocity towards the object), ΔT·s + s²/(2 a_max), so that the drone can still stop after the horizon (without it a
-short horizon steers into a constraint it can no longer satisfy one tick later); occlusion
+speed s (relative velocity towards the object), ΔT·s + s²/(2 a_max), so that the drone can
+still stop after the horizon (without it a short horizon steers into a
+constraint it can no longer satisfy one tick later); occlusion
 (eq. occ): for a pair (i, j) whose boxes at k_0 overlap vertically with i fully left of j, box
 i's right edge stays left of box j's left edge, a linear inequality in pixels (normalised by
 the image width) switched on per step by a parameter (the controller chooses the rule, see
@@ -486,6 +487,7 @@ def pack(X: np.ndarray, U: np.ndarray) -> np.ndarray:
     return np.concatenate(parts)
 
 
-__all__ = ['CollisionRow', 'FOCAL_UNIT_M', 'INPUT_WEIGHT', 'LEVEL_TOL', 'LEVEL_WEIGHT', 'OBJECTIVE_SCALE', 'Occluder', 'Problem', 'StepParams',
+__all__ = ['CollisionRow', 'FOCAL_UNIT_M', 'INPUT_WEIGHT', 'LEVEL_TOL', 'LEVEL_WEIGHT', 'OBJECTIVE_SCALE',
+           'Occluder', 'Problem', 'StepParams',
            'bounds', 'build_problem', 'input_scale', 'occluders', 'occlusion_pairs', 'pack', 'unpack',
            'viewpoint_rotation_tc']
