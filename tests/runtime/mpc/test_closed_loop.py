@@ -61,6 +61,14 @@ def test_near_limit_tracks_distance_minus_3m_once_settled(cowboy):
         assert abs(near - (np.linalg.norm(veh.p_world - ACTOR_CENTER) - 3.0)) <= 0.3
 
 
+def test_depth_of_field_is_reached_by_stopping_the_aperture_down(cowboy):
+    # Near = 2.66 m at 35 mm needs H ≤ 7.9 m even at the 4 m minimum focus: A ≥ f²/(c (H − f)) = f/5.2,
+    # so the f/4 start cannot do it and the MPC must close the aperture.
+    _, loop = cowboy
+    assert loop.vehicles[0].aperture_fnum == 4.0
+    assert all(v.aperture_fnum >= 5.1 for v in loop.vehicles if v.t_s >= 10.0 - 1e-9)
+
+
 def test_camera_horizon_stays_level_within_a_tenth_of_a_degree(cowboy):
     _, loop = cowboy
     roll = max(abs(r.R_wc[:, 2, 1]).max() for r in loop.results)
