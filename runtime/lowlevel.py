@@ -2,12 +2,20 @@
 
 Paper §V-E splits each MPC command with linear interpolation; here every axis — drone x, y, z,
 gimbal yaw and pitch, focal length, focus distance, aperture — gets its own Ruckig trajectory
-from the current setpoint state (position, velocity, acceleration) to the planned state one ΔT
-ahead (position and velocity), with velocity, acceleration and jerk limits.  Each replan starts
-from where the previous trajectory is at that instant, so velocity and acceleration never jump.
-The installed Ruckig (community edition) has no intermediate waypoints, so only the next planned
-state is a target; the rest of the horizon is used for its velocity.  The camera's roll in the
-planned R_wc is ignored: the gimbal has yaw and pitch only.
+from the current setpoint state (position, velocity, acceleration), with velocity, acceleration
+and jerk limits.  Each replan starts from where the previous trajectory is at that instant, so
+velocity and acceleration never jump.
+
+- Gimbal and lens axes go to the planned state one ΔT ahead (position and rate): their motors
+  are agile next to ΔT, so the waypoint is reached on time.
+- Drone axes follow the planned *velocity* two steps ahead (Ruckig's velocity interface), and
+  the MPC closes the position loop from the measured state at the next tick.  Steering to the
+  exact next position instead makes Ruckig's time-optimal profile swing its acceleration
+  within each ΔT whenever the MPC's piecewise-constant acceleration switches, and the drone
+  barely moves (measured on the dolly zoom: under 0.5 m/s where the plan asks for 3 m/s).
+
+The installed Ruckig (community edition) has no intermediate waypoints.  The camera's roll in
+the planned R_wc is ignored: the gimbal has yaw and pitch only.
 
 This is the only module that imports ``ruckig``.
 """
@@ -149,24 +157,34 @@ def wrap_angle(angle_rad: float) -> float:
 
 @dataclass
 class _AxisTrajectory:
-    """A Ruckig trajectory of one axis started at plan time ``t0_s`` (or a constant for a fixed axis)."""
+    """A Ruckig trajectory of one axis started at plan time ``t0_s`` (or a constant for a fixed axis).
+
+    A velocity trajectory ends at its target velocity with zero acceleration and coasts at that
+    velocity until ``coast_until_s`` (the plan's horizon); others end at rest or at their target.
+    """
 
     t0_s: float
     trajectory: ruckig.Trajectory | None
     hold_value: float
     braking: bool
+    coast_until_s: float = -math.inf
 
     def state(self, t_s: float) -> tuple[float, float, float]:
         if self.trajectory is None:
             return self.hold_value, 0.0, 0.0
         # Ruckig extrapolates past its end with constant acceleration; clamp to the end instead
         # (a braking trajectory ends at rest; a planned one is extended by a brake, see _extend).
-        tau = min(max(0.0, t_s - self.t0_s), self.trajectory.duration)
-        p, v, a = self.trajectory.at_time(tau)
+        tau = max(0.0, t_s - self.t0_s)
+        p, v, a = self.trajectory.at_time(min(tau, self.trajectory.duration))
+        coast = min(tau, self.coast_until_s - self.t0_s) - self.trajectory.duration
+        if coast > 0.0:
+            return p[0] + v[0] * coast, v[0], 0.0
         return p[0], v[0], a[0]
 
     def end_s(self) -> float:
-        return math.inf if self.trajectory is None else self.t0_s + self.trajectory.duration
+        if self.trajectory is None:
+            return math.inf
+        return max(self.t0_s + self.trajectory.duration, self.coast_until_s)
 
 
 class LowLevel:
@@ -236,8 +254,13 @@ class LowLevel:
         duration = float(times[j] - t_s)
         current = self.axis_state(t_s)
         targets = self._targets(res, j, current_yaw=float(current[3, 0]))
+        v_ahead = np.asarray(res.v_world, dtype=float)[min(j + 1, len(times) - 1)]
         for i, (target_p, target_v, target_a) in enumerate(targets):
-            self._axes[i] = self._trajectory(i, t_s, current[i], target_p, target_v, target_a, duration)
+            if i < 3:
+                self._axes[i] = self._velocity_trajectory(i, t_s, current[i], float(v_ahead[i]),
+                                                          float(times[-1]))
+            else:
+                self._axes[i] = self._trajectory(i, t_s, current[i], target_p, target_v, target_a, duration)
 
     def hold(self, t_s: float) -> None:
         """Safe hold: every axis decelerates to rest from its current setpoint state (jerk-limited)."""
@@ -294,6 +317,19 @@ class LowLevel:
         inp.target_acceleration = [0.0]
         if self._calculate(inp, traj):
             return _AxisTrajectory(t_s, traj, target_p, False)
+        return self._brake(i, t_s, current)
+
+    def _velocity_trajectory(self, i: int, t_s: float, current: Array, target_v: float,
+                             coast_until_s: float) -> _AxisTrajectory:
+        """Reach ``target_v`` as fast as the limits allow and keep it until ``coast_until_s`` (drone axes)."""
+        lim = self.limits[i]
+        inp = self._input(lim, current)
+        inp.control_interface = ruckig.ControlInterface.Velocity
+        inp.target_velocity = [float(np.clip(target_v, -lim.velocity, lim.velocity))]
+        inp.target_acceleration = [0.0]
+        traj = ruckig.Trajectory(1)
+        if self._calculate(inp, traj):
+            return _AxisTrajectory(t_s, traj, float(current[0]), False, coast_until_s)
         return self._brake(i, t_s, current)
 
     def _brake(self, i: int, t_s: float, current: Array) -> _AxisTrajectory:

@@ -95,9 +95,6 @@ def _short_dolly_zoom():
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason='not met yet: in the closed loop the drone stays near 0.2 m/s; the MPC '
-                   'plans acceleration steps with no jerk bound and an Euler position p1 = p0 + v0*dT, a state '
-                   'the jerk-limited low level cannot reach in one dT before the next replan')
 def test_dolly_zoom_keeps_the_actor_image_height_within_five_percent(tmp_path):
     plan = _short_dolly_zoom()
     res = dry_run(plan, tmp_path, video=False, record_bag=False, progress=False)
