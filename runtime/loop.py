@@ -93,7 +93,7 @@ class Estimate:
 
     targets: tuple[TargetState, ...]
     predictions: dict[str, TargetPrediction]
-    #: Targets whose track is LOST: the loop holds while any is.
+    #: Targets whose track is LOST: the loop holds while the active sequence films any of them.
     lost: tuple[str, ...] = ()
     detections: tuple[Detection, ...] = ()
     perception_frame: CameraFrame | None = None
@@ -127,8 +127,8 @@ class ImageEstimator:
     """Perception from images: the perception camera's RGB-D frame, a detector, then the tracker.
 
     ``detector`` has ``detect(frame) -> list[Detection]`` and ``tracker`` has
-    ``update(t_s, frame, detections)`` returning a ``runtime.perception.TrackerUpdate``; a target
-    that is LOST or never seen makes the loop hold.
+    ``update(t_s, frame, detections)`` returning a ``runtime.perception.TrackerUpdate``; a filmed
+    target that is LOST or never seen makes the loop hold.
     """
 
     def __init__(self, detector: Any, tracker: Any) -> None:
@@ -217,12 +217,15 @@ class Loop:
 
     def tick(self, t_s: float) -> Tick:
         """Run one tick at plan time ``t_s``: measure, solve, replan, fly to ``t_s + ΔT``."""
-        segment = self.plan.segment_at(t_s).name
+        seg = self.plan.segment_at(t_s)
+        segment = seg.name
         vehicle = self.source.vehicle_state()
         truth = tuple(self.source.targets())
         est = self.estimator.estimate(t_s, self.source, vehicle)
         solve: SolveSummary | None = None
-        if est.lost:
+        # A lost target the sequence does not film (a cactus behind the camera) keeps its last
+        # estimate for collision avoidance; losing one it films is a hold.
+        if seg.targets_used().intersection(est.lost):
             self.lowlevel.hold(t_s)
         else:
             res = self.controller.step(t_s, vehicle, est.predictions)

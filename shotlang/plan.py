@@ -262,6 +262,18 @@ class Segment:
         """Progress through the sequence at plan time ``t_s``, clamped to 0..1."""
         return min(1.0, max(0.0, (t_s - self.t0_s) / self.duration_s))
 
+    def targets_used(self) -> frozenset[str]:
+        """Targets this sequence's goals read: framed, viewed, in a ``distance(...)``, or kept unoccluded."""
+        exprs: list[Expr] = [e for term in self.frame for e in (term.u_px, term.v_px)]
+        exprs += [e for term in self.view for e in (term.azimuth_rad, term.elevation_rad, term.distance_m) if e]
+        if self.focus is not None:
+            exprs += [e for e in (self.focus.near_m, self.focus.far_m) if e is not None]
+        if self.focal_length is not None:
+            exprs.append(self.focal_length.value_m)
+        names = {term.target for term in self.frame} | {term.target for term in self.view}
+        names |= set(self.avoid_occlusion)
+        return frozenset(names).union(*(_expr.distances_used(e) for e in exprs))
+
     def variables(self, t_s: float) -> dict[str, float]:
         """The expression variables of this sequence at plan time ``t_s``."""
         return {

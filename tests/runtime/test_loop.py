@@ -111,13 +111,14 @@ class FakeLowLevel:
 class LosingEstimator:
     """Truth, except that the actor is LOST at the given plan times."""
 
-    def __init__(self, plan, lost_at) -> None:
+    def __init__(self, plan, lost_at, name='actor') -> None:
         self.truth = TruthEstimator(plan)
         self.lost_at = set(lost_at)
+        self.name = name
 
     def estimate(self, t_s, source, vehicle) -> Estimate:
         est = self.truth.estimate(t_s, source, vehicle)
-        return Estimate(est.targets, est.predictions, lost=('actor',) if t_s in self.lost_at else ())
+        return Estimate(est.targets, est.predictions, lost=(self.name,) if t_s in self.lost_at else ())
 
 
 def make_loop(plan=None, sim=None, controller=None, lowlevel=None, **kw):
@@ -180,6 +181,17 @@ def test_lost_target_holds_without_solving():
     assert ticks[2].lost_targets == ('actor',)
     assert ticks[2].solve is None
     assert sim.t_s == pytest.approx(1.5)  # the hold is still flown through the low level
+
+
+def test_losing_a_target_the_sequence_does_not_film_keeps_solving():
+    plan = cowboy_shot_plan(duration_s=1.5)  # the sequence frames and views the actor only
+    ctrl, ll = FakeController(), FakeLowLevel()
+    loop, _ = make_loop(plan=plan, controller=ctrl, lowlevel=ll,
+                        estimator=LosingEstimator(plan, {0.6}, name='cactus'))
+    ticks = loop.run()
+    assert [c[0] for c in ctrl.calls] == pytest.approx([0.0, 0.3, 0.6, 0.9, 1.2])
+    assert ticks[2].lost_targets == ('cactus',)
+    assert ticks[2].solve is not None
 
 
 def test_failed_solve_flies_the_mpc_fallback():

@@ -1,6 +1,9 @@
 """The compiled Plan: timeline lookup and a lossless JSON form."""
 
-from shotlang.plan import Plan
+from dataclasses import replace
+
+from shotlang.expr import Distance
+from shotlang.plan import FocusTerm, Plan
 from tests.plans import dolly_zoom_plan
 
 
@@ -22,3 +25,10 @@ def test_segment_progress_is_clamped_to_the_sequence() -> None:
     assert seg.progress(42.0) == 0.5
     assert seg.progress(0.0) == 0.0
     assert seg.progress(100.0) == 1.0
+
+
+def test_targets_used_are_those_framed_viewed_or_measured() -> None:
+    seg = dolly_zoom_plan().segments[1]
+    assert seg.targets_used() == frozenset({'actor'})
+    pulled = replace(seg, focus=FocusTerm(Distance('bottle'), None, 10.0, 0.0), avoid_occlusion=('car',))
+    assert pulled.targets_used() == frozenset({'actor', 'bottle', 'car'})
