@@ -84,9 +84,10 @@ def metrics_tables(block: dict[str, Any]) -> str:
     sv = block.get('solver', {})
     parts.append(_table(
         ['ticks', 'min distance to obstacles (m)', 'min distance to targets (m)', 'solve p50 (ms)',
-         'solve p99 (ms)', 'mean iterations', 'failures', 'fallbacks', 'holds'],
+         'solve p99 (ms)', 'mean iterations', 'failures', 'fallbacks', 'holds', 'ticks with a lost target'],
         [(block.get('ticks'), cl.get('min_obstacle_m'), cl.get('min_target_m'), sv.get('p50_ms'), sv.get('p99_ms'),
-          sv.get('mean_iterations'), sv.get('failures'), sv.get('fallbacks'), sv.get('holds'))]))
+          sv.get('mean_iterations'), sv.get('failures'), sv.get('fallbacks'), sv.get('holds'),
+          sv.get('ticks_with_lost_target'))]))
     return '\n'.join(parts)
 
 

@@ -122,7 +122,8 @@ def _block(plan: Plan, ser: Series, m: NDArray[np.bool_]) -> dict[str, Any]:
         'max_iterations': int(iters.max()) if iters.size else None,
         'failures': sum(1 for s in statuses if s not in GOOD_STATUSES and s != 'none'),
         'fallbacks': sum(1 for s in statuses if s == 'fallback'),
-        'holds': int(ser.lost[m].sum()),
+        'holds': sum(1 for s in statuses if s == 'none'),
+        'ticks_with_lost_target': int(ser.lost[m].sum()),
     }
     return {
         'ticks': int(m.sum()),

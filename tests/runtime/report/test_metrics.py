@@ -129,6 +129,16 @@ def test_solver_percentiles_failures_and_fallbacks():
     assert solver['max_iterations'] == 99
 
 
+def test_holds_count_ticks_without_a_solve_apart_from_ticks_with_a_lost_target():
+    ticks = [tick(0.3 * k, 'cowboy-shot') for k in range(4)]
+    ticks[1] = replace(ticks[1], solve=None, lost_targets=('actor',))  # filmed target lost: hold
+    ticks[2] = replace(ticks[2], lost_targets=('cactus',))  # not filmed: solved anyway
+    solver = summarize(cowboy_shot_plan(), ticks)['sequences'][0]['solver']
+    assert solver['holds'] == 1
+    assert solver['ticks_with_lost_target'] == 2
+    assert solver['solves'] == 3
+
+
 def test_metrics_are_split_by_sequence_and_totalled():
     plan = dolly_zoom_plan()
     ticks = [tick(0.0, 'cowboy-shot'), tick(12.0, 'dolly-zoom', vehicle(12.0, f_m=0.045))]
