@@ -1,4 +1,7 @@
-"""Target and obstacle classes the built-in simulator draws and its detector recognises."""
+"""Colours of the target and obstacle classes the built-in simulator draws and its detector recognises.
+
+The class names and their default named points belong to the language (``shotlang.classes``).
+"""
 
 from __future__ import annotations
 
@@ -14,25 +17,3 @@ CLASS_COLORS_RGB: dict[str, tuple[int, int, int]] = {
     'tree': (20, 90, 30),
     'box': (140, 110, 80),
 }
-
-#: Default named points of each class, as fractions of the target's (height, width)
-#: (target frame FLU, origin at the box centre): (x/width, y/width, z/height).
-CLASS_POINTS: dict[str, dict[str, tuple[float, float, float]]] = {
-    'person': {'nose': (0.0, 0.0, 0.40), 'head': (0.0, 0.0, 0.42), 'hips': (0.0, 0.0, 0.0),
-               'knees': (0.0, 0.0, -0.22), 'feet': (0.0, 0.0, -0.5)},
-    'plane': {'nose': (0.5, 0.0, 0.0), 'tail': (-0.5, 0.0, 0.0)},
-    'car': {'front': (0.5, 0.0, 0.0), 'rear': (-0.5, 0.0, 0.0)},
-}
-
-#: Points every target has: its centre, and the top and bottom of its box.
-COMMON_POINTS: dict[str, tuple[float, float, float]] = {
-    'center': (0.0, 0.0, 0.0),
-    'top': (0.0, 0.0, 0.5),
-    'bottom': (0.0, 0.0, -0.5),
-}
-
-
-def default_points(cls: str, height_m: float, width_m: float) -> dict[str, tuple[float, float, float]]:
-    """Named points (m, target frame) for a target of class ``cls`` and the given size."""
-    frac = {**COMMON_POINTS, **CLASS_POINTS.get(cls, {})}
-    return {n: (x * width_m, y * width_m, z * height_m) for n, (x, y, z) in frac.items()}

@@ -1,7 +1,7 @@
-"""Target classes the language knows and their default named points (copy of the runtime's table).
+"""Target classes the language knows and their default named points.
 
-The runtime's simulator and detector own the class list; the language keeps its own copy so
-``shotlang`` never imports ``runtime``.  A test keeps the two equal.
+The runtime's simulator paints each class in its colour (``runtime.classes``); a test keeps the
+two class lists equal.
 """
 
 from __future__ import annotations

@@ -99,13 +99,11 @@ def test_compiled_plan_survives_json(e3: Plan) -> None:
     assert Plan.from_json(e3.to_json()) == e3
 
 
-def test_class_table_matches_the_runtime() -> None:
+def test_every_known_class_has_a_simulator_colour() -> None:
     from runtime import classes as rt
 
     from shotlang import classes
 
-    assert classes.CLASS_POINTS == rt.CLASS_POINTS
-    assert classes.COMMON_POINTS == rt.COMMON_POINTS
     assert set(classes.KNOWN_CLASSES) == set(rt.CLASS_COLORS_RGB)
 
 
