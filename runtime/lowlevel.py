@@ -6,13 +6,16 @@ from the current setpoint state (position, velocity, acceleration), with velocit
 and jerk limits.  Each replan starts from where the previous trajectory is at that instant, so
 velocity and acceleration never jump.
 
-- Gimbal and lens axes go to the planned state one ΔT ahead (position and rate): their motors
-  are agile next to ΔT, so the waypoint is reached on time.
-- Drone axes follow the planned *velocity* two steps ahead (Ruckig's velocity interface), and
-  the MPC closes the position loop from the measured state at the next tick.  Steering to the
-  exact next position instead makes Ruckig's time-optimal profile swing its acceleration
-  within each ΔT whenever the MPC's piecewise-constant acceleration switches, and the drone
-  barely moves (measured on the dolly zoom: under 0.5 m/s where the plan asks for 3 m/s).
+The drone and the lens motors follow the *rate* the MPC plans one interval ahead — the
+drone's velocity at t + 2ΔT, the lens's rate over [t + ΔT, t + 2ΔT] — through Ruckig's velocity
+interface, and hold it until the plan's horizon ends (then brake, if no new plan came); the MPC
+closes their position loop, planning from the measured state at every tick.  Steering them to
+the exact next planned state instead over-constrains a jerk-limited axis whenever the MPC's
+piecewise-constant inputs switch or sit at their bounds: Ruckig's time-optimal profile swings
+back and forth inside each ΔT (on the dolly zoom the drone never exceeded 0.5 m/s and the zoom
+ran at 3 of its 7 mm/s).  The gimbal, agile next to ΔT, goes to the planned yaw and pitch one
+ΔT ahead, arriving at the planned rate; following its rates open loop let the actor drift out
+of frame.
 
 The installed Ruckig (community edition) has no intermediate waypoints.  The camera's roll in
 the planned R_wc is ignored: the gimbal has yaw and pitch only.
@@ -150,6 +153,23 @@ def yaw_pitch_from_R_wc(R_wc: Array) -> tuple[float, float]:
     return yaw, pitch
 
 
+def planned_rates(res: PlannedStates, j: int) -> list[float]:
+    """Rate of every axis in :data:`AXES` order that the plan holds after its state ``j``.
+
+    Drone axes: the planned velocity at state j+1; gimbal and lens: the rate over [t_j, t_j+1]
+    (the MPC's input of that interval), from the unwrapped yaw so a turn across ±π is short.
+    """
+    times = np.asarray(res.t_s, dtype=float)
+    k = min(j, times.size - 2)
+    angles = np.array([yaw_pitch_from_R_wc(R) for R in np.asarray(res.R_wc, dtype=float)[k:k + 2]])
+    angles[:, 0] = np.unwrap(angles[:, 0])
+    lens = np.array([[float(res.focal_length_m[n]), float(res.focus_distance_m[n]), float(res.aperture_fnum[n])]
+                     for n in (k, k + 1)])
+    others = np.concatenate([angles, lens], axis=1)
+    v_drone = np.asarray(res.v_world, dtype=float)[min(j + 1, times.size - 1)]
+    return [*map(float, v_drone), *map(float, (others[1] - others[0]) / (times[k + 1] - times[k]))]
+
+
 def wrap_angle(angle_rad: float) -> float:
     """``angle_rad`` wrapped to [−π, π)."""
     return (angle_rad + math.pi) % (2.0 * math.pi) - math.pi
@@ -190,15 +210,13 @@ class _AxisTrajectory:
 class LowLevel:
     """Turns MPC plans into jerk-limited setpoints at ``rate_hz`` (paper §V-E, with Ruckig instead of lines)."""
 
-    def __init__(self, plan: Plan, rate_hz: float = 50.0, use_plan_acceleration: bool = True) -> None:
+    def __init__(self, plan: Plan, rate_hz: float = 50.0) -> None:
         if not rate_hz > 0.0:
             msg = f'rate_hz {rate_hz!r} must be > 0'
             raise LowLevelError(msg)
         self.plan = plan
         self.rate_hz = rate_hz
         self.limits = axis_limits(plan)
-        #: Target the plan's acceleration at the next state too (smoother), else arrive with a = 0.
-        self.use_plan_acceleration = use_plan_acceleration
         self._ruckig = ruckig.Ruckig(1)
         d, cam = plan.drone, plan.camera
         start = (*d.start_position_world, d.start_yaw_rad, d.start_pitch_rad,
@@ -240,27 +258,43 @@ class LowLevel:
     # -- commands -------------------------------------------------------------------------
 
     def replan(self, t_s: float, res: PlannedStates) -> None:
-        """Start new trajectories at ``t_s`` from the current setpoint toward the planned state one ΔT ahead."""
+        """Start new trajectories at ``t_s`` from the current setpoint toward the rates the plan holds next."""
         times = np.asarray(res.t_s, dtype=float)
         for name in ('t_s', 'p_world', 'v_world', 'R_wc', 'focal_length_m', 'focus_distance_m', 'aperture_fnum'):
             if not np.all(np.isfinite(np.asarray(getattr(res, name), dtype=float))):
                 msg = f'plan at t = {t_s:.3f} s has non-finite {name}; hold instead of replanning'
                 raise LowLevelError(msg)
         future = np.nonzero(times > t_s + 1e-6)[0]
-        if future.size == 0:
+        if future.size == 0 or times.size < 2:
             msg = f'plan ends at t = {times[-1]:.3f} s, before the replan time {t_s:.3f} s'
             raise LowLevelError(msg)
         j = int(future[0])
-        duration = float(times[j] - t_s)
         current = self.axis_state(t_s)
-        targets = self._targets(res, j, current_yaw=float(current[3, 0]))
-        v_ahead = np.asarray(res.v_world, dtype=float)[min(j + 1, len(times) - 1)]
-        for i, (target_p, target_v, target_a) in enumerate(targets):
-            if i < 3:
-                self._axes[i] = self._velocity_trajectory(i, t_s, current[i], float(v_ahead[i]),
-                                                          float(times[-1]))
+        rates = planned_rates(res, j)
+        yaw, pitch = yaw_pitch_from_R_wc(np.asarray(res.R_wc, dtype=float)[j])
+        # The gimbal turns the short way: the planned yaw next to the current (unwrapped) one.
+        gimbal = {3: float(current[3, 0]) + wrap_angle(yaw - float(current[3, 0])), 4: pitch}
+        for i, rate in enumerate(rates):
+            if i in gimbal:
+                self._axes[i] = self._waypoint_trajectory(i, t_s, current[i], gimbal[i], rate, float(times[j] - t_s))
             else:
-                self._axes[i] = self._trajectory(i, t_s, current[i], target_p, target_v, target_a, duration)
+                self._axes[i] = self._velocity_trajectory(i, t_s, current[i], rate, float(times[-1]))
+
+    def _waypoint_trajectory(self, i: int, t_s: float, current: Array, target_p: float, target_v: float,
+                             duration_s: float) -> _AxisTrajectory:
+        """Reach ``target_p`` moving at ``target_v`` in ``duration_s`` (or as soon as the limits allow)."""
+        lim = self.limits[i]
+        target_p = float(np.clip(target_p, lim.minimum, lim.maximum))
+        inp = self._input(lim, current)
+        inp.target_position = [target_p]
+        inp.target_velocity = [0.0 if target_p in (lim.minimum, lim.maximum) else
+                               float(np.clip(target_v, -lim.velocity, lim.velocity))]
+        inp.target_acceleration = [0.0]
+        inp.minimum_duration = duration_s
+        traj = ruckig.Trajectory(1)
+        if self._calculate(inp, traj):
+            return _AxisTrajectory(t_s, traj, target_p, False)
+        return self._brake(i, t_s, current)
 
     def hold(self, t_s: float) -> None:
         """Safe hold: every axis decelerates to rest from its current setpoint state (jerk-limited)."""
@@ -270,67 +304,26 @@ class LowLevel:
 
     # -- internals ------------------------------------------------------------------------
 
-    def _targets(self, res: PlannedStates, j: int, current_yaw: float) -> list[tuple[float, float, float]]:
-        """(position, velocity, acceleration) targets of every axis at planned state ``j``."""
-        times = np.asarray(res.t_s, dtype=float)
-        p = np.asarray(res.p_world, dtype=float)
-        v = np.asarray(res.v_world, dtype=float)
-        n = len(times)
-        lo, hi = max(0, j - 1), min(n - 1, j + 1)
-        dt = times[hi] - times[lo]
-        if self.use_plan_acceleration and dt > 0.0:
-            a = (v[hi] - v[lo]) / dt
-        else:
-            a = np.zeros(3)
-        angles = np.array([yaw_pitch_from_R_wc(R) for R in np.asarray(res.R_wc, dtype=float)])
-        angles[:, 0] = np.unwrap(angles[:, 0])
-        # The gimbal turns the short way: move the planned yaws next to the current (unwrapped) yaw.
-        angles[:, 0] += current_yaw + wrap_angle(angles[j, 0] - current_yaw) - angles[j, 0]
-        lens = np.stack([np.asarray(res.focal_length_m, float), np.asarray(res.focus_distance_m, float),
-                         np.asarray(res.aperture_fnum, float)], axis=1)
-        others = np.concatenate([angles, lens], axis=1)  # (n, 5)
-        rates = (others[hi] - others[lo]) / dt if dt > 0.0 else np.zeros(5)
-        out = [(float(p[j, k]), float(v[j, k]), float(a[k])) for k in range(3)]
-        out += [(float(others[j, k]), float(rates[k]), 0.0) for k in range(5)]
-        return out
-
-    def _trajectory(self, i: int, t_s: float, current: Array, target_p: float, target_v: float,
-                    target_a: float, duration_s: float) -> _AxisTrajectory:
+    def _velocity_trajectory(self, i: int, t_s: float, current: Array, target_v: float,
+                             coast_until_s: float) -> _AxisTrajectory:
+        """Reach ``target_v`` as fast as the limits allow and keep it until ``coast_until_s``."""
         lim = self.limits[i]
         if lim.fixed:
             return _AxisTrajectory(t_s, None, float(np.clip(current[0], lim.minimum, lim.maximum)), True)
-        target_p = float(np.clip(target_p, lim.minimum, lim.maximum))
-        if target_p in (lim.minimum, lim.maximum):
-            target_v, target_a = 0.0, 0.0  # arrive at a range end at rest
-        target_v = float(np.clip(target_v, -lim.velocity, lim.velocity))
-        target_a = float(np.clip(target_a, -lim.acceleration, lim.acceleration))
-        if abs(target_v) + target_a * target_a / (2.0 * lim.jerk) > lim.velocity:
-            target_a = 0.0  # the target acceleration would carry the velocity past its limit
-        inp = self._input(lim, current)
-        inp.target_position = [target_p]
-        inp.target_velocity = [target_v]
-        inp.target_acceleration = [target_a]
-        inp.minimum_duration = duration_s
-        traj = ruckig.Trajectory(1)
-        if self._calculate(inp, traj):
-            return _AxisTrajectory(t_s, traj, target_p, False)
-        inp.target_acceleration = [0.0]
-        if self._calculate(inp, traj):
-            return _AxisTrajectory(t_s, traj, target_p, False)
-        return self._brake(i, t_s, current)
-
-    def _velocity_trajectory(self, i: int, t_s: float, current: Array, target_v: float,
-                             coast_until_s: float) -> _AxisTrajectory:
-        """Reach ``target_v`` as fast as the limits allow and keep it until ``coast_until_s`` (drone axes)."""
-        lim = self.limits[i]
         inp = self._input(lim, current)
         inp.control_interface = ruckig.ControlInterface.Velocity
         inp.target_velocity = [float(np.clip(target_v, -lim.velocity, lim.velocity))]
         inp.target_acceleration = [0.0]
         traj = ruckig.Trajectory(1)
-        if self._calculate(inp, traj):
-            return _AxisTrajectory(t_s, traj, float(current[0]), False, coast_until_s)
-        return self._brake(i, t_s, current)
+        if not self._calculate(inp, traj):
+            return self._brake(i, t_s, current)
+        # Coast no further than a range end (then _extend brakes, just past it; state() clamps).
+        p_end, v_end, _ = traj.at_time(traj.duration)
+        bound = lim.maximum if v_end[0] > 0.0 else lim.minimum
+        if v_end[0] != 0.0 and math.isfinite(bound):
+            reach_s = max(0.0, (bound - p_end[0]) / v_end[0])
+            coast_until_s = min(coast_until_s, t_s + traj.duration + reach_s)
+        return _AxisTrajectory(t_s, traj, float(current[0]), False, coast_until_s)
 
     def _brake(self, i: int, t_s: float, current: Array) -> _AxisTrajectory:
         lim = self.limits[i]
@@ -380,6 +373,7 @@ __all__ = [
     'PlannedStates',
     'Setpoint',
     'axis_limits',
+    'planned_rates',
     'wrap_angle',
     'yaw_pitch_from_R_wc',
 ]

@@ -10,7 +10,15 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from runtime.lowlevel import AXES, LowLevel, LowLevelError, Setpoint, axis_limits, yaw_pitch_from_R_wc
+from runtime.lowlevel import (
+    AXES,
+    LowLevel,
+    LowLevelError,
+    Setpoint,
+    axis_limits,
+    planned_rates,
+    yaw_pitch_from_R_wc,
+)
 from runtime.state import camera_rotation
 from tests.plans import cowboy_shot_plan
 
@@ -177,9 +185,8 @@ def test_replan_mid_motion_keeps_velocity_and_acceleration_continuous():
         assert np.allclose(before, after, atol=1e-9)
 
 
-def test_gimbal_and_lens_waypoints_are_reached_and_the_drone_follows_the_planned_velocity():
+def test_every_axis_reaches_the_rate_its_plan_holds_next_and_the_gimbal_its_planned_angles():
     ll = LowLevel(cowboy_shot_plan(start=(3.0, -12.0, 2.0)))
-    worst_motor = np.zeros(5)
     offsets_m = []
     for i in range(60):
         t = i * DT
@@ -187,20 +194,26 @@ def test_gimbal_and_lens_waypoints_are_reached_and_the_drone_follows_the_planned
         ll.replan(t, res)
         if i < 20:
             continue  # starting at rest, the first ticks catch up with the reference's velocity
+        # One ΔT later (the next replan) every axis moves at the rate the plan holds after state 1.
+        rates = ll.axis_state(res.t_s[1])[:, 1]
+        assert rates == pytest.approx(planned_rates(res, 1), abs=1e-6)
+        # The gimbal also arrives at the planned angles.
         end = ll.state(res.t_s[1])
-        yaw, pitch = yaw_pitch_from_R_wc(res.R_wc[1])
-        want = np.r_[yaw, pitch, res.focal_length_m[1], res.focus_distance_m[1], res.aperture_fnum[1]]
-        got = np.r_[end.yaw_rad, end.pitch_rad, end.focal_length_m, end.focus_distance_m, end.aperture_fnum]
-        worst_motor = np.maximum(worst_motor, np.abs(got - want))
-        # The drone holds the velocity planned two steps ahead once it has reached it.
-        assert np.allclose(end.v_world, res.v_world[2], atol=1e-6)
-        offsets_m.append(end.p_world - res.p_world[1])
-    assert worst_motor.max() < 1e-6
+        assert (end.yaw_rad, end.pitch_rad) == pytest.approx(yaw_pitch_from_R_wc(res.R_wc[1]), abs=1e-6)
+        offsets_m.append(ll.state(res.t_s[1]).p_world - res.p_world[1])
     # Open loop (the reference ignores where the drone is) the position keeps the ≈0.43 m lag built
     # up while catching up from rest, give or take the lead of following the velocity one ΔT early
     # (|v| ΔT ≤ 0.4 m/s · 0.3 s); it does not grow.  In flight the MPC plans from the measured position.
     offsets = np.linalg.norm(np.array(offsets_m), axis=1)
     assert offsets.max() < offsets[0] + 0.4 * DT
+
+
+def test_planned_rates_are_the_next_velocity_and_the_next_interval_slopes():
+    res = smooth_reference_plan(0.0)
+    rates = planned_rates(res, 1)
+    assert rates[:3] == pytest.approx(res.v_world[2])
+    assert rates[5] == pytest.approx((res.focal_length_m[2] - res.focal_length_m[1]) / DT)
+    assert rates[6] == pytest.approx((res.focus_distance_m[2] - res.focus_distance_m[1]) / DT)
 
 
 def test_yaw_and_pitch_come_from_the_optical_axis_of_R_wc():
