@@ -7,9 +7,9 @@ previous solution shifted by one step).
 'fast' is fatrop, an interior-point method like Ipopt whose linear algebra is a Riccati
 recursion over the stages; CasADi detects the stage structure (the variables and constraints
 are ordered stage by stage, see ``problem.py``).  Started from the shifted solution, both paths use a
-small initial barrier parameter and bound push (mu_init 1e-6, bound_push 1e-8: the default
-mu_init 0.1 throws the warm start away and costs about twice the iterations); a cold start (first
-tick, after a reset or a fallback) uses the defaults.  On the benchmark scenarios (``benchmarks/mpc.py``) it reaches
+small initial barrier parameter (Ipopt mu_init 1e-6 with bound_push 1e-8, fatrop mu_init 1e-5:
+the default mu_init 0.1 throws the warm start away and costs about twice the iterations); a cold
+start (first tick, after a reset or a fallback) uses the defaults.  On the benchmark scenarios (``benchmarks/mpc.py``) it reaches
 Ipopt's optimum (objective within 1e-4 relative) in about half Ipopt's time.  Alternatives that
 were measured: ``sqpmethod`` with ``qrqp`` (eigen-clip convexification) or with fatrop's QP
 interface stopped in the first QP, with regularisation it converged linearly (50 iterations);
@@ -57,9 +57,11 @@ class SolveOutput:
 
 
 #: Barrier settings when the initial guess is the previous solution shifted: a small barrier
-#: parameter and bound push keep the interior-point method near the warm start.
+#: parameter (and, for Ipopt, bound push) keeps the interior-point method near the warm start.
+#: fatrop keeps its default bound push: with bound_push ≤ 1e-4 (or mu_init 1e-6) it was seen to
+#: enter its restoration phase and never return (examples/e5_focus_pull.yaml at t = 9.5 s, 40 s).
 _WARM_IPOPT = {'ipopt.mu_init': 1e-6, 'ipopt.bound_push': 1e-8, 'ipopt.bound_frac': 1e-8}
-_WARM_FATROP = {'mu_init': 1e-6, 'bound_push': 1e-8, 'bound_frac': 1e-8}
+_WARM_FATROP = {'mu_init': 1e-5}
 
 
 class SolverPath:
