@@ -58,8 +58,11 @@ class SolveOutput:
 
 #: Barrier settings when the initial guess is the previous solution shifted: a small barrier
 #: parameter (and, for Ipopt, bound push) keeps the interior-point method near the warm start.
-#: fatrop keeps its default bound push: with bound_push ≤ 1e-4 (or mu_init 1e-6) it was seen to
-#: enter its restoration phase and never return (examples/e5_focus_pull.yaml at t = 9.5 s, 40 s).
+#: fatrop keeps its default bound push: with bound_push ≤ 1e-4 (or mu_init 1e-6) it entered its
+#: restoration phase and never returned more often (examples/e5_focus_pull.yaml).  Known issue:
+#: fatrop (CasADi 3.8.2) can still hang inside one solve on some states of that example, with any
+#: mu_init tried (1e-5 … 0.1); the call cannot be interrupted in-process, so 'fast' is not yet safe
+#: as the default path.
 _WARM_IPOPT = {'ipopt.mu_init': 1e-6, 'ipopt.bound_push': 1e-8, 'ipopt.bound_frac': 1e-8}
 _WARM_FATROP = {'mu_init': 1e-5}
 
