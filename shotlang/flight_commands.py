@@ -38,7 +38,9 @@ def _dry_run_configure(p: argparse.ArgumentParser) -> None:
                    help='detector for --perception images (default sim: colour and shape)')
     p.add_argument('--yolo-model', metavar='PATH', help='ONNX model of the yolo detector (YOLOv5/v8 layouts)')
     p.add_argument('--yolo-names', metavar='PATH', help='class names of the yolo model, one per line')
-    p.add_argument('--solver', choices=('ipopt', 'fast'), help='override the script\'s controller.solver')
+    p.add_argument('--solver', choices=('ipopt', 'fast'),
+                   help="override the script's controller.solver (fast: fatrop, about twice as fast as Ipopt, "
+                        'but it has been seen to hang on a solve)')
     p.add_argument('--duration', metavar='TIME', help='fly only the first TIME of the shot, e.g. 10s')
     p.add_argument('--no-bag', action='store_true', help='do not record the flight as a ROS 2 bag')
     p.add_argument('--quiet', action='store_true', help='no progress bar')
