@@ -88,6 +88,14 @@ def metrics_tables(block: dict[str, Any]) -> str:
         [(block.get('ticks'), cl.get('min_obstacle_m'), cl.get('min_target_m'), sv.get('p50_ms'), sv.get('p99_ms'),
           sv.get('mean_iterations'), sv.get('failures'), sv.get('fallbacks'), sv.get('holds'),
           sv.get('ticks_with_lost_target'))]))
+    pe = block.get('perception')
+    if pe:
+        parts.append(_table(
+            ['perception vs truth', 'position RMSE (m)', 'velocity RMSE (m/s)', 'yaw RMSE (deg)'],
+            [(name, t.get('position_rmse_m'), t.get('velocity_rmse_m_s'), t.get('yaw_rmse_deg'))
+             for name, t in pe['targets'].items()]))
+        parts.append(f'<p class="muted">{pe["detections_per_tick"]:.2f} detections per tick.</p>'
+                     if pe.get('detections_per_tick') is not None else '')
     return '\n'.join(parts)
 
 

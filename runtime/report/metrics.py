@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from runtime.report.perception import perception_metrics
 from runtime.report.series import Series, build_series
 from runtime.tick import Tick
 from shotlang.plan import Plan
@@ -125,7 +126,7 @@ def _block(plan: Plan, ser: Series, m: NDArray[np.bool_]) -> dict[str, Any]:
         'holds': sum(1 for s in statuses if s == 'none'),
         'ticks_with_lost_target': int(ser.lost[m].sum()),
     }
-    return {
+    block: dict[str, Any] = {
         'ticks': int(m.sum()),
         'composition': composition,
         'dof': dof,
@@ -136,6 +137,9 @@ def _block(plan: Plan, ser: Series, m: NDArray[np.bool_]) -> dict[str, Any]:
         'motion': motion,
         'solver': solver,
     }
+    if ser.perception is not None and ser.perception.scored:
+        block['perception'] = perception_metrics(ser.perception, m)
+    return block
 
 
 def _nanmin(values: NDArray[np.float64]) -> float | None:

@@ -263,6 +263,31 @@ def plot_solver(plan: Plan, ser: Series, path: Path) -> Path | None:
     return _finish(fig, path)
 
 
+def plot_perception(plan: Plan, ser: Series, path: Path) -> Path | None:
+    """Estimated (solid) vs true (dashed) position, velocity and yaw of each target, and detections (paper E1)."""
+    ps = ser.perception
+    if ps is None or not ps.scored or not ps.detections.any():
+        return None  # no perception ran (true poses were given to the MPC)
+    fig, axes = plt.subplots(4, 1, figsize=(8, 8.5), sharex=True)
+    for j, (name, tr) in enumerate(ps.tracks.items()):
+        for k, axis in enumerate('xyz'):
+            c = COLORS[(3 * j + k) % len(COLORS)]
+            axes[0].plot(ps.t_s, tr.p_est_world[:, k], color=c, label=f'{name} {axis}')
+            axes[0].plot(ps.t_s, tr.p_true_world[:, k], color=c, linestyle='--', linewidth=1.0)
+            axes[1].plot(ps.t_s, tr.v_est_world[:, k], color=c)
+            axes[1].plot(ps.t_s, tr.v_true_world[:, k], color=c, linestyle='--', linewidth=1.0)
+        c = COLORS[j % len(COLORS)]
+        axes[2].plot(ps.t_s, np.degrees(tr.yaw_est_rad), color=c, label=name)
+        axes[2].plot(ps.t_s, np.degrees(tr.yaw_true_rad), color=c, linestyle='--', linewidth=1.0)
+    axes[3].step(ps.t_s, ps.detections, where='post', color='0.2')
+    for ax, label in zip(axes, ('position (m)', 'velocity (m/s)', 'yaw (deg)', 'detections'), strict=True):
+        ax.set_ylabel(label)
+        _switches(ax, plan, ser)
+    axes[0].legend(fontsize=6, loc='upper right', ncol=3)
+    axes[3].set_xlabel('t (s)')
+    return _finish(fig, path)
+
+
 #: Every figure of the report: file name, title, plotting function.
 FIGURES = (
     ('image_positions.png', 'Image positions vs desired', plot_image_positions),
@@ -275,6 +300,7 @@ FIGURES = (
     ('trajectory_3d.png', 'Drone trajectory, 3D', plot_trajectory_3d),
     ('cost_terms.png', 'Cost terms over time', plot_cost_terms),
     ('solver.png', 'Solver time per tick', plot_solver),
+    ('perception.png', 'Perception: estimated (solid) vs true (dashed) targets, and detections', plot_perception),
 )
 
 
@@ -299,6 +325,7 @@ __all__ = [
     'plot_image_positions',
     'plot_intrinsics',
     'plot_motion',
+    'plot_perception',
     'plot_solver',
     'plot_trajectory_3d',
     'plot_trajectory_top',

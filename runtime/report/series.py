@@ -16,6 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from runtime import optics
+from runtime.report.perception import PerceptionSeries, build_perception_series
 from runtime.state import TargetState
 from runtime.tick import Tick
 from shotlang.expr import Env, evaluate
@@ -84,6 +85,8 @@ class Series:
     solve_status: list[str]
     lost: NDArray[np.bool_]
     cost_terms: dict[str, Array] = field(default_factory=dict)
+    #: Estimated vs true target poses (scored only when the ticks carry both).
+    perception: PerceptionSeries | None = None
 
     def mask(self, segment_index: int) -> NDArray[np.bool_]:
         """Ticks that belong to segment ``segment_index``."""
@@ -156,6 +159,7 @@ def build_series(plan: Plan, ticks: Sequence[Tick]) -> Series:
         solve_status=[],
         lost=np.array([bool(tk.lost_targets) for tk in ticks], dtype=bool),
         cost_terms={k: _nan(n) for k in cost_keys},
+        perception=build_perception_series(target_names, ticks),
     )
     cam = plan.camera
     coc = cam.circle_of_confusion_m
