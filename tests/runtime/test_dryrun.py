@@ -124,3 +124,18 @@ def test_e1_plane_stays_in_frame_through_all_four_sequences(tmp_path):
 def test_a_failing_stage_is_reported_as_one_line(tmp_path):
     with pytest.raises(DryRunError, match=r"^dry-run of 'cowboy-shot' failed: unknown solver 'magic'"):
         dry_run(cowboy_shot_plan(), tmp_path, solver='magic', progress=False, duration_s=0.3)
+
+
+@pytest.mark.slow
+def test_e1_plane_tracked_from_images_in_the_closed_loop_stays_within_measured_bounds(tmp_path):
+    from shotlang.compile import compile as compile_script
+    from shotlang.load import load
+
+    plan = compile_script(load(ROOT / 'examples' / 'e1_plane.yaml'), check=False)
+    res = dry_run(plan, tmp_path, video=False, record_bag=False, progress=False, perception='images')
+    pe = res.summary['total']['perception']['targets']['plane']
+    # Measured at seed 0: 1.90 m, 1.46 m/s, 9.3 deg over the 48 s, four sequences, 10 m/s turns.
+    assert pe['position_rmse_m'] < 2.5
+    assert pe['velocity_rmse_m_s'] < 2.0
+    assert pe['yaw_rmse_deg'] < 15.0
+    assert [s['targets']['plane']['in_frame_fraction'] for s in res.summary['sequences']] == [1.0, 1.0, 1.0, 1.0]
