@@ -13,6 +13,7 @@ from pathlib import Path
 from shotlang.cli import subcommand
 from shotlang.diagnostics import format_human
 from shotlang.expr import Num
+from shotlang.plan import Plan
 
 DRY_RUN_EPILOG = """\
 examples:
@@ -62,7 +63,7 @@ def _parse_duration(text: str | None) -> float | None:
     return q.expr.value
 
 
-def _compile_or_report(path: str) -> object | None:
+def _compile_or_report(path: str) -> Plan | None:
     """The Plan of the script at ``path``, or None after printing its diagnostics."""
     from shotlang.check import check_compiled
     from shotlang.compile import compile_script
@@ -94,9 +95,9 @@ def _dry_run(args: argparse.Namespace) -> int:
         return 1
     from runtime.dryrun import DryRunError, dry_run
 
-    out = Path(args.out) if args.out else Path('out') / plan.name  # type: ignore[attr-defined]
+    out = Path(args.out) if args.out else Path('out') / plan.name
     try:
-        res = dry_run(plan, out, seed=args.seed, video=not args.no_video, perception=args.perception,  # type: ignore[arg-type]
+        res = dry_run(plan, out, seed=args.seed, video=not args.no_video, perception=args.perception,
                       record_bag=not args.no_bag, progress=not args.quiet, duration_s=duration_s,
                       detector=args.detector, solver=args.solver, model_path=args.yolo_model,
                       names_path=args.yolo_names)
