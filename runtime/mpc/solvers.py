@@ -29,6 +29,7 @@ import numpy as np
 from runtime.mpc.errors import MpcError
 from runtime.mpc.problem import Problem
 from runtime.mpc.result import SolveStatus
+from runtime.mpc.worker import SolveTimeout, SolveWorker
 
 SOLVERS = ('ipopt', 'fast')
 
@@ -61,8 +62,9 @@ class SolveOutput:
 #: fatrop keeps its default bound push: with bound_push ≤ 1e-4 (or mu_init 1e-6) it entered its
 #: restoration phase and never returned more often (examples/e5_focus_pull.yaml).  Known issue:
 #: fatrop (CasADi 3.8.2) can still hang inside one solve on some states of that example, with any
-#: mu_init tried (1e-5 … 0.1); the call cannot be interrupted in-process, so 'fast' is not yet safe
-#: as the default path.
+#: mu_init tried (1e-5 … 0.1); the call cannot be interrupted in-process, so 'fast' solves in a
+#: forked worker (runtime.mpc.worker) that is replaced when it does not answer within the tick's
+#: CPU budget; that tick then fails over to the controller's fallback.
 _WARM_IPOPT = {'ipopt.mu_init': 1e-6, 'ipopt.bound_push': 1e-8, 'ipopt.bound_frac': 1e-8}
 _WARM_FATROP = {'mu_init': 1e-5}
 
@@ -96,14 +98,30 @@ class SolverPath:
             self._cold = ca.nlpsol('mpc_fatrop', 'fatrop', problem.nlp, {**opts, 'fatrop': fatrop})
             self._warm = ca.nlpsol('mpc_fatrop_warm', 'fatrop', problem.nlp,
                                    {**opts, 'fatrop': {**fatrop, **_WARM_FATROP}})
+        self.max_cpu_time_s = max_cpu_time_s
+        self._worker = SolveWorker(self._solve_here, max_cpu_time_s) if solver == 'fast' else None
 
     def solve(self, w0: np.ndarray, params: np.ndarray, lbg: np.ndarray, lbw: np.ndarray, ubw: np.ndarray,
               warm: bool = False) -> SolveOutput:
         """Solve from the initial guess ``w0`` (``warm``: the previous solution shifted).
 
         ``lbw``/``ubw`` fix x_0 (see ``Problem.bounds_with_initial_state``); the bounds may be the
-        problem's own or relaxed ones for this tick.
+        problem's own or relaxed ones for this tick.  A 'fast' solve that does not return within
+        the CPU budget is reported as FAILED.
         """
+        if self._worker is None:
+            return self._solve_here(w0, params, lbg, lbw, ubw, warm)
+        try:
+            out: SolveOutput = self._worker.call(w0, params, lbg, lbw, ubw, warm)
+        except SolveTimeout as exc:
+            return SolveOutput(w=np.asarray(w0, float), lam_g=np.zeros(len(lbg)), lam_x=np.zeros(len(w0)),
+                               status=SolveStatus.FAILED, iterations=0, message=f'fatrop: {exc}',
+                               wall_time_s=self.max_cpu_time_s)
+        return out
+
+    def _solve_here(self, w0: np.ndarray, params: np.ndarray, lbg: np.ndarray, lbw: np.ndarray, ubw: np.ndarray,
+                    warm: bool) -> SolveOutput:
+        """One solve in this process."""
         fn = self._warm if warm else self._cold
         pb = self.problem
         t0 = time.perf_counter()

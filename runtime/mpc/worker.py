@@ -1,0 +1,84 @@
+"""A solve in a forked worker process with a wall-clock limit, for solvers that can hang.
+
+fatrop (CasADi 3.8) has been seen never to return from one solve, and a running C call cannot be
+interrupted inside the process.  The worker is forked after the solver is built, so it inherits
+it; each call sends the numeric arguments over a pipe and waits at most ``timeout_s``.  A worker
+that does not answer in time is killed and a fresh one forked, and the call raises
+:class:`SolveTimeout` so the controller can fall back.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import weakref
+from collections.abc import Callable
+from multiprocessing.connection import Connection
+from typing import Any
+
+
+class SolveTimeout(RuntimeError):
+    """The worker did not answer within its time limit (it has been replaced)."""
+
+
+def _serve(fn: Callable[..., Any], conn: Connection) -> None:
+    while True:
+        try:
+            args = conn.recv()
+        except EOFError:
+            return
+        try:
+            conn.send((True, fn(*args)))
+        except Exception as exc:  # noqa: BLE001 - sent back to the caller, who raises it
+            conn.send((False, exc))
+
+
+def _stop(process: Any, conn: Connection) -> None:
+    conn.close()
+    if process.is_alive():
+        process.kill()
+    process.join(timeout=1.0)
+
+
+class SolveWorker:
+    """Calls ``fn(*args)`` in a forked child process, giving up after ``timeout_s`` of wall time."""
+
+    def __init__(self, fn: Callable[..., Any], timeout_s: float) -> None:
+        if not timeout_s > 0.0:
+            msg = f'worker timeout {timeout_s!r} s must be > 0'
+            raise ValueError(msg)
+        self._fn = fn
+        self.timeout_s = timeout_s
+        self._start()
+
+    def _start(self) -> None:
+        ctx = mp.get_context('fork')
+        parent, child = ctx.Pipe()
+        self._process = ctx.Process(target=_serve, args=(self._fn, child), daemon=True)
+        self._process.start()
+        child.close()
+        self._conn = parent
+        self._finalizer = weakref.finalize(self, _stop, self._process, parent)
+
+    def call(self, *args: Any) -> Any:
+        """``fn(*args)`` from the worker; raises :class:`SolveTimeout` after ``timeout_s``."""
+        try:
+            self._conn.send(args)
+            if not self._conn.poll(self.timeout_s):
+                msg = f'no answer within {self.timeout_s:g} s; the solver process was restarted'
+                raise SolveTimeout(msg)
+            ok, value = self._conn.recv()
+        except (EOFError, OSError):
+            msg = 'the solver process died; it was restarted'
+            ok, value = False, SolveTimeout(msg)
+        except SolveTimeout as exc:
+            ok, value = False, exc
+        if isinstance(value, SolveTimeout):
+            self._finalizer()
+            self._start()
+        if not ok:
+            raise value
+        return value
+
+    def close(self) -> None:
+        """Stop the worker process."""
+        self._finalizer()
