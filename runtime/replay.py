@@ -280,26 +280,8 @@ def _note(bag_path: str | Path, problems: Sequence[str]) -> str:
     return text
 
 
-def build_parser(parser: argparse.ArgumentParser | None = None) -> argparse.ArgumentParser:
-    """Arguments of ``shot replay BAG [SCRIPT] [-o DIR] [--topic-map role=/topic …] [--perception] [--rerun-mpc]``."""
-    p = parser or argparse.ArgumentParser(prog='shot replay', description='Score a recorded flight against a script.')
-    p.add_argument('bag', help='ROS 2 bag directory / .mcap / .db3, or ROS 1 .bag')
-    p.add_argument('script', nargs='?', help='shot script to score against (default: the one stored in the bag)')
-    p.add_argument('-o', '--out', default=None, help='report folder (default: <bag>-replay)')
-    p.add_argument('--topic-map', nargs='+', default=[], metavar='ROLE=/TOPIC',
-                   help='map roles to a foreign bag\'s topics (odom, perception_color, perception_depth, '
-                        'perception_info, cine_image, lens, ...), or preset=mavros-realsense, odom_frame=ned, '
-                        'camera_pitch_deg=X')
-    p.add_argument('--perception', action='store_true', help='re-run detection and tracking on the recorded frames')
-    p.add_argument('--detector', default='sim', help='detector for --perception (sim, hog, yolo)')
-    p.add_argument('--rerun-mpc', action='store_true', help='re-solve the MPC at every tick and report plan departure')
-    p.add_argument('--video', action='store_true', help='also write preview.mp4 from the recorded cine frames')
-    return p
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """``shot replay`` entry point: 0 on success, 1 with one line on stderr when nothing can be scored."""
-    args = build_parser().parse_args(argv)
+def main(args: argparse.Namespace) -> int:
+    """``shot replay`` (its arguments are parsed by ``shotlang.cli``): 0 on success, 1 with one line on stderr."""
     out = args.out or f'{Path(args.bag).name}-replay'
     try:
         tmap = TopicMap.parse(args.topic_map)
@@ -352,4 +334,4 @@ def bag_main(argv: Sequence[str] | None = None) -> int:
     return 0
 
 
-__all__ = ['ReplayError', 'ReplayResult', 'bag_main', 'build_parser', 'compile_script_file', 'main', 'replay']
+__all__ = ['ReplayError', 'ReplayResult', 'bag_main', 'compile_script_file', 'main', 'replay']

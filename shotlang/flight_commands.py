@@ -118,7 +118,8 @@ def _replay_configure(p: argparse.ArgumentParser) -> None:
     p.add_argument('-o', '--out', help='report folder (default: <bag>-replay)')
     p.add_argument('--topic-map', nargs='+', default=[], metavar='ROLE=/TOPIC',
                    help="map roles to a foreign bag's topics (odom, perception_color, perception_depth, "
-                        'perception_info, cine_image, lens, ...), or preset=mavros-realsense, odom_frame=ned')
+                        'perception_info, cine_image, lens, ...), or preset=mavros-realsense, odom_frame=ned, '
+                        'camera_pitch_deg=X')
     p.add_argument('--perception', action='store_true', help='re-run detection and tracking on the recorded frames')
     p.add_argument('--detector', default='sim', choices=('sim', 'hog', 'yolo'), help='detector for --perception')
     p.add_argument('--rerun-mpc', action='store_true', help='re-solve the MPC at every tick and report plan departure')
@@ -128,15 +129,7 @@ def _replay_configure(p: argparse.ArgumentParser) -> None:
 def _replay(args: argparse.Namespace) -> int:
     from runtime.replay import main
 
-    argv = [args.bag] + ([args.script] if args.script else [])
-    if args.out:
-        argv += ['-o', args.out]
-    if args.topic_map:
-        argv += ['--topic-map', *args.topic_map]
-    argv += ['--detector', args.detector]
-    argv += [flag for flag, on in (('--perception', args.perception), ('--rerun-mpc', args.rerun_mpc),
-                                   ('--video', args.video)) if on]
-    return main(argv)
+    return main(args)
 
 
 def _bag_configure(p: argparse.ArgumentParser) -> None:

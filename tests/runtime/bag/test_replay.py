@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from runtime.bag import export_ros1
-from runtime.replay import ReplayError, bag_main, main, replay
+from runtime.replay import ReplayError, bag_main, replay
+from shotlang.cli import main as shot
 from runtime.report.metrics import summarize
 from runtime.tick import Tick
 from shotlang.plan import Plan
@@ -76,13 +77,13 @@ def test_replay_without_a_stored_plan_needs_a_script(tmp_path: Path, recorded: P
 
 
 def test_cli_replay_prints_one_error_line_for_a_missing_bag(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main([str(tmp_path / 'none'), '-o', str(tmp_path / 'o')]) == 1
+    assert shot(['replay', str(tmp_path / 'none'), '-o', str(tmp_path / 'o')]) == 1
     err = capsys.readouterr().err
     assert err.count('\n') == 1 and err.startswith('error: ') and 'no such bag' in err
 
 
 def test_cli_replay_writes_the_report(recorded: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    assert main([str(recorded), '-o', str(tmp_path / 'o')]) == 0
+    assert shot(['replay', str(recorded), '-o', str(tmp_path / 'o')]) == 0
     assert 'replayed 50 ticks' in capsys.readouterr().out and (tmp_path / 'o' / 'summary.json').exists()
 
 
