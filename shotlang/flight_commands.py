@@ -112,7 +112,24 @@ def _dry_run(args: argparse.Namespace) -> int:
     return 0
 
 
+REPLAY_EPILOG = """\
+examples:
+  shot replay out/e3/flight                                score a dry-run's bag with the script inside it
+  shot replay take.mcap examples/e3_dolly_zoom.yaml -o review   score a take against a (new) script
+  shot replay take.bag shot.yaml --topic-map preset=mavros-realsense   a foreign ROS 1 flight
+  shot replay out/e3/flight --rerun-mpc                    how far today's MPC departs from what was flown
+"""
+
+BAG_EPILOG = """\
+examples:
+  shot bag info out/e3/flight            topics, types, counts, duration, embedded script
+  shot bag export out/e3/flight e3.bag   a ROS 1 copy
+  shot bag recover killed.mcap fixed     salvage a recording that was killed
+"""
+
+
 def _replay_configure(p: argparse.ArgumentParser) -> None:
+    p.epilog = REPLAY_EPILOG
     p.add_argument('bag', help='ROS 2 bag folder, .mcap or .db3, or a ROS 1 .bag')
     p.add_argument('script', nargs='?', help='shot script to score against (default: the one stored in the bag)')
     p.add_argument('-o', '--out', help='report folder (default: <bag>-replay)')
@@ -133,6 +150,7 @@ def _replay(args: argparse.Namespace) -> int:
 
 
 def _bag_configure(p: argparse.ArgumentParser) -> None:
+    p.epilog = BAG_EPILOG
     p.add_argument('rest', nargs=argparse.REMAINDER, metavar='info BAG | export BAG OUT.bag | recover BAG [OUT]',
                    help='info: topics, types, counts, duration, embedded script; export: a ROS 1 copy; '
                         'recover: index an unclosed or truncated bag into a new one')
