@@ -12,6 +12,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 from shotlang.diagnostics import Diagnostic, format_github, format_human, format_json, sort_diagnostics
+from shotlang.plan import Plan
 
 Handler = Callable[[argparse.Namespace], int]
 Configure = Callable[[argparse.ArgumentParser], None]
@@ -106,27 +107,40 @@ def _compile_configure(p: argparse.ArgumentParser) -> None:
     p.add_argument('--json', action='store_true', help='print the Plan as JSON (Plan.to_json) instead of a table')
 
 
-def _compile(args: argparse.Namespace) -> int:
+def compile_checked(path: str, hint: str = '') -> Plan | None:
+    """The Plan of the script at ``path``, printing its warnings; None after printing its errors.
+
+    ``hint`` is a last line printed under the errors (what the refused command needs).
+    """
     from shotlang.check import check_compiled
     from shotlang.compile import compile_script
     from shotlang.load import load
-    from shotlang.render import timeline_table
 
     try:
-        script = load(args.file)
+        script = load(path)
     except OSError as exc:
-        print(f'shot: error: cannot read {args.file!r}: {exc.strerror or exc}', file=sys.stderr)
-        return 1
+        print(f'shot: error: cannot read {path!r}: {exc.strerror or exc}', file=sys.stderr)
+        return None
     compiled = compile_script(script)
     diags = check_compiled(compiled)
     errors = [d for d in diags if d.severity == 'error']
+    shown = errors or [d for d in diags if d.severity == 'warning']
+    if shown:
+        print(format_human(shown, {script.path: script.text}), file=sys.stderr)
     if errors or compiled.plan is None:
-        print(format_human(errors, {script.path: script.text}), file=sys.stderr)
+        if hint:
+            print(hint.format(path=path, errors=len(errors)), file=sys.stderr)
+        return None
+    return compiled.plan
+
+
+def _compile(args: argparse.Namespace) -> int:
+    from shotlang.render import timeline_table
+
+    plan = compile_checked(args.file)
+    if plan is None:
         return 1
-    warnings = [d for d in diags if d.severity == 'warning']
-    if warnings:
-        print(format_human(warnings, {script.path: script.text}), file=sys.stderr)
-    print(compiled.plan.to_json() if args.json else timeline_table(compiled.plan))
+    print(plan.to_json() if args.json else timeline_table(plan))
     return 0
 
 

@@ -10,10 +10,8 @@ import argparse
 import sys
 from pathlib import Path
 
-from shotlang.cli import subcommand
-from shotlang.diagnostics import format_human
+from shotlang.cli import compile_checked, subcommand
 from shotlang.expr import Num
-from shotlang.plan import Plan
 
 DRY_RUN_EPILOG = """\
 examples:
@@ -63,34 +61,14 @@ def _parse_duration(text: str | None) -> float | None:
     return q.expr.value
 
 
-def _compile_or_report(path: str) -> Plan | None:
-    """The Plan of the script at ``path``, or None after printing its diagnostics."""
-    from shotlang.check import check_compiled
-    from shotlang.compile import compile_script
-    from shotlang.load import load
-
-    try:
-        script = load(path)
-    except OSError as exc:
-        print(f'shot: error: cannot read {path!r}: {exc.strerror or exc}', file=sys.stderr)
-        return None
-    compiled = compile_script(script)
-    errors = [d for d in check_compiled(compiled) if d.severity == 'error']
-    if errors or compiled.plan is None:
-        print(format_human(errors, {script.path: script.text}), file=sys.stderr)
-        print(f'shot: {path}: {len(errors)} error(s); fix them before flying (see `shot lint {path}`)',
-              file=sys.stderr)
-        return None
-    return compiled.plan
-
-
 def _dry_run(args: argparse.Namespace) -> int:
     try:
         duration_s = _parse_duration(args.duration)
     except ValueError as exc:
         print(f'shot dry-run: error: --duration {args.duration!r}: {exc}', file=sys.stderr)
         return 1
-    plan = _compile_or_report(args.file)
+    plan = compile_checked(args.file, hint='shot: {path}: {errors} error(s); fix them before flying '
+                                            '(see `shot lint {path}`)')
     if plan is None:
         return 1
     from runtime.dryrun import DryRunError, dry_run
