@@ -187,6 +187,7 @@ def run(ticks: int) -> dict[str, object]:
             plan = build(horizon=N, solver='ipopt')
             loop = closed_loop(plan, ticks, solver='ipopt', shadow_solver='fast')
             ip, fa = _stats(loop.results), _stats(loop.shadow)
+            fa['rescued_by_ipopt'] = sum(1 for r in loop.shadow if r.solved_by == 'ipopt')
             gaps = [objective_gap(a, b) for a, b in zip(loop.results, loop.shadow, strict=True)]
             rows.append({
                 'scenario': scenario,

@@ -146,6 +146,7 @@ class Controller:
             solve_time_s=solve_time,
             objective=objective if np.isfinite(objective) else float('inf'),
             solver_message=out.message,
+            solved_by='' if fallback else out.solved_by,
             segments=tuple(plan.segments[s].name for s in seg_idx),
         )
 

@@ -20,8 +20,9 @@ Cost, per step, in the paper's units (the objective multiplies their sum by
   paper's term to first order near the goal and tends to w_Df Df*² (not ∞) when Df = ∞.
 - J_im (eq. im-cost): Σ w_u (u − u*)² + w_v (v − v*)² in px² over every framed point.
 - J_p (eq. kind-cost): the paper's unsquared Frobenius norm has a kink at its minimum, so the
-  rotation term is the *squared* one, w_R ‖R_wc − R*_wc‖²_F = w_R · 2 (3 − tr(R*_wcᵀ R_wc))
-  (identical to ‖R_dt − R*_dt‖²_F), plus w_d (d − d*)² in m².  It also holds the level-horizon
+  rotation term is the *squared* one, w_R ‖R_wc − R*_wc‖²_F, summed entry by entry (on
+  rotations it equals w_R · 2 (3 − tr(R*_wcᵀ R_wc)) and ‖R_dt − R*_dt‖²_F; off them, e.g. at an
+  interior-point iterate that breaks the dynamics, it stays convex in R), plus w_d (d − d*)² in m².  It also holds the level-horizon
   penalty :data:`LEVEL_WEIGHT` · R[2, 1]² (R[2, 1]: world z of the camera's left axis; a real
   gimbal has no roll).  The horizon is also *constrained*: |R[2, 1]| ≤ :data:`LEVEL_TOL` from
   step 1 on (a bound on the state, so cheap); a start rolled by up to ΔT·Ω_max still recovers.
@@ -232,8 +233,12 @@ def _segment_env(seg: Segment, t: Any, distance: Any) -> sexpr.Env:
     return sexpr.Env(variables, distance, backend=ca)
 
 
-def _stage_cost(plan: Plan, seg: Segment, x: Any, t: Any, tp: dict[str, Any], tR: dict[str, Any]) -> dict[str, Any]:
-    """The four cost terms of segment ``seg`` at one step (paper units), as SX expressions."""
+def _stage_residuals(plan: Plan, seg: Segment, x: Any, t: Any, tp: dict[str, Any], tR: dict[str, Any]) -> dict[str, list[Any]]:
+    """The residuals of segment ``seg``'s four cost terms at one step, as SX expressions.
+
+    Each term is the sum of squares of its residuals (paper units, weights folded in as √w): the
+    objective is a sum of squares.
+    """
     cam = plan.camera
     p, Rwc = x[dyn.P], ca.reshape(x[dyn.R], 3, 3)
     f, F, A = x[dyn.FOCAL], x[dyn.FOCUS], x[dyn.APERTURE]
@@ -246,17 +251,16 @@ def _stage_cost(plan: Plan, seg: Segment, x: Any, t: Any, tp: dict[str, Any], tR
         return ca.sqrt(ca.dot(d, d) + _DIST_EPS2)
 
     env = _segment_env(seg, t, distance)
-    zero = ca.SX(0.0)
-    j_dof, j_im, j_p, j_f = zero, zero, zero, zero
+    res: dict[str, list[Any]] = {'dof': [], 'im': [], 'p': [], 'f': []}
     c = cam.circle_of_confusion_m
     if seg.focus is not None:
         if seg.focus.near_m is not None and seg.focus.weight_near:
             near_goal = sexpr.evaluate(seg.focus.near_m, env)
-            j_dof += seg.focus.weight_near * (optics.near_limit_m(f, F, A, c) - near_goal) ** 2
+            res['dof'].append(math.sqrt(seg.focus.weight_near) * (optics.near_limit_m(f, F, A, c) - near_goal))
         if seg.focus.far_m is not None and seg.focus.weight_far:
             far_goal = sexpr.evaluate(seg.focus.far_m, env)
             inv_far = optics.inverse_far_limit_per_m(f, F, A, c)
-            j_dof += seg.focus.weight_far * (far_goal * far_goal * (inv_far - 1.0 / far_goal)) ** 2
+            res['dof'].append(math.sqrt(seg.focus.weight_far) * far_goal * far_goal * (inv_far - 1.0 / far_goal))
     if seg.frame:
         K = optics.calibration_matrix(cam, f)
         for term in seg.frame:
@@ -270,7 +274,7 @@ def _stage_cost(plan: Plan, seg: Segment, x: Any, t: Any, tp: dict[str, Any], tR
             pt = tp[term.target] + tR[term.target] @ ca.DM(spec.points[term.point])
             u, v, _ = optics.project(pt, p, Rwc, K)
             u_goal, v_goal = sexpr.evaluate(term.u_px, env), sexpr.evaluate(term.v_px, env)
-            j_im += term.weight_u * (u - u_goal) ** 2 + term.weight_v * (v - v_goal) ** 2
+            res['im'] += [math.sqrt(term.weight_u) * (u - u_goal), math.sqrt(term.weight_v) * (v - v_goal)]
     for view in seg.view:
         if view.target not in tp:
             msg = f'view term of segment {seg.name!r} names unknown target {view.target!r}'
@@ -278,13 +282,14 @@ def _stage_cost(plan: Plan, seg: Segment, x: Any, t: Any, tp: dict[str, Any], tR
         if view.weight_rotation:
             az, el = sexpr.evaluate(view.azimuth_rad, env), sexpr.evaluate(view.elevation_rad, env)
             R_goal = tR[view.target] @ viewpoint_rotation_tc(az, el, ca)
-            j_p += view.weight_rotation * 2.0 * (3.0 - ca.sum1(ca.sum2(R_goal * Rwc)))
+            res['p'].append(math.sqrt(view.weight_rotation) * ca.vec(Rwc - R_goal))
         if view.distance_m is not None and view.weight_distance:
-            j_p += view.weight_distance * (distance(view.target) - sexpr.evaluate(view.distance_m, env)) ** 2
+            res['p'].append(math.sqrt(view.weight_distance)
+                            * (distance(view.target) - sexpr.evaluate(view.distance_m, env)))
     if seg.focal_length is not None and seg.focal_length.weight:
         goal = sexpr.evaluate(seg.focal_length.value_m, env)
-        j_f += seg.focal_length.weight * ((f - goal) / FOCAL_UNIT_M) ** 2
-    return {'dof': j_dof, 'im': j_im, 'p': j_p, 'f': j_f}
+        res['f'].append(math.sqrt(seg.focal_length.weight) * (f - goal) / FOCAL_UNIT_M)
+    return res
 
 
 def _braking_margin(v_rel: Any, away: Any, dt: float, drone: Any) -> Any:
@@ -357,7 +362,7 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
         equality.extend([eq] * n)
 
     stage_costs = []
-    objective = ca.SX(0.0)
+    residuals: list[Any] = []
     for k in range(N + 1):
         x, par = X[k], Pk[k]
         t = par[0]
@@ -371,19 +376,18 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
         if k == 0:
             prev_tp = tp
 
-        terms = {'dof': ca.SX(0.0), 'im': ca.SX(0.0), 'p': ca.SX(0.0), 'f': ca.SX(0.0)}
+        stage_res: dict[str, list[Any]] = {'dof': [], 'im': [], 'p': [], 'f': []}
         for s, seg in enumerate(segs):
-            seg_terms = _stage_cost(plan, seg, x, t, tp, tR)
-            for key in terms:
-                terms[key] += masks[s] * seg_terms[key]
-        terms['p'] += LEVEL_WEIGHT * x[dyn.R21] ** 2
-        reg = INPUT_WEIGHT * ca.sumsqr(U[k] / uscale) if k < N else ca.SX(0.0)
-        total = terms['dof'] + terms['im'] + terms['p'] + terms['f'] + reg
+            # A 0/1 mask times a residual squares to the mask times the residual's square.
+            for key, rs in _stage_residuals(plan, seg, x, t, tp, tR).items():
+                stage_res[key] += [masks[s] * r for r in rs]
+        stage_res['p'].append(math.sqrt(LEVEL_WEIGHT) * x[dyn.R21])
+        reg_res = math.sqrt(INPUT_WEIGHT) * U[k] / uscale if k < N else ca.SX(0, 1)
+        terms = {key: ca.sumsqr(ca.vertcat(*rs)) if rs else ca.SX(0.0) for key, rs in stage_res.items()}
+        total = terms['dof'] + terms['im'] + terms['p'] + terms['f'] + ca.sumsqr(reg_res)
         stage_costs.append(ca.horzcat(terms['dof'], terms['im'], terms['p'], terms['f'], total))
-        if k >= 1:
-            objective += total
-        else:
-            objective += reg
+        # Step 0 is the measured state, a constant: only u_0's regularisation counts there.
+        residuals.append(ca.vertcat(*[r for rs in stage_res.values() for r in rs], reg_res) if k >= 1 else reg_res)
 
         # fatrop's structure detection wants, per stage, the dynamics gap and then the path
         # constraints of that stage's state; x_0 is fixed through its bounds at solve time.
@@ -440,6 +444,7 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
             ubw_parts.append(ubu)
     w = ca.vertcat(*w_parts)
     p_all = ca.vertcat(*Pk) if lifted else ca.vertcat(X[0], *Pk)
+    objective = ca.sumsqr(ca.vertcat(*residuals))
     nlp = {'x': w, 'p': p_all, 'f': OBJECTIVE_SCALE * objective, 'g': ca.vertcat(*g)}
     costs = ca.Function('costs', [w, p_all], [ca.vertcat(*stage_costs)])
     constraints = ca.Function('constraints', [w, p_all], [nlp['g']])

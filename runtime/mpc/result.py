@@ -52,6 +52,8 @@ class MpcResult:
     objective: float = 0.0
     #: The solver's own return status text (e.g. Ipopt's 'Solve_Succeeded').
     solver_message: str = ''
+    #: The NLP solver whose answer the plan is ('ipopt' or 'fatrop'; '' for a fallback).
+    solved_by: str = ''
     #: Name of the sequence active at each step's own time.
     segments: tuple[str, ...] = ()
 

@@ -1,4 +1,4 @@
-"""NLP solver paths: 'ipopt' (the paper's choice, the reference) and 'fast' (fatrop).
+"""NLP solver paths: 'ipopt' (the paper's choice, the reference) and 'fast' (fatrop, rescued by Ipopt).
 
 Both solve the same :class:`runtime.mpc.problem.Problem` to the same tolerance (1e-6); a path is
 created once per problem and called every tick with the parameters and a warm start (the
@@ -6,21 +6,26 @@ previous solution shifted by one step).
 
 'fast' is fatrop, an interior-point method like Ipopt whose linear algebra is a Riccati
 recursion over the stages; CasADi detects the stage structure (the variables and constraints
-are ordered stage by stage, see ``problem.py``).  Started from the shifted solution, both paths use a
-small initial barrier parameter (Ipopt mu_init 1e-6 with bound_push 1e-8, fatrop mu_init 1e-5:
-the default mu_init 0.1 throws the warm start away and costs about twice the iterations); a cold
-start (first tick, after a reset or a fallback) uses the defaults.  On the benchmark scenarios (``benchmarks/mpc.py``) it reaches
-Ipopt's optimum (objective within 1e-4 relative) in about half Ipopt's time.  Alternatives that
-were measured: ``sqpmethod`` with ``qrqp`` (eigen-clip convexification) or with fatrop's QP
-interface stopped in the first QP, with regularisation it converged linearly (50 iterations);
-CasADi's JIT of the NLP functions makes fatrop ~2.5× faster per tick but takes ~60 s of C
-compilation per plan window at N = 20, too slow for a tool that compiles a plan and flies it.
+are ordered stage by stage, see ``problem.py``).  Started from the shifted solution, both paths
+use a small initial barrier parameter (see :data:`_WARM_IPOPT`, :data:`_WARM_FATROP`); a cold start
+(first tick, after a reset or a fallback) uses the defaults.  fatrop can fail, and has been seen
+never to return, on states where Ipopt converges in about 25 iterations (examples/e5_focus_pull.yaml),
+so a fatrop solve runs in a forked worker (``runtime.mpc.worker``) with a budget of
+:data:`FATROP_BUDGET_S`; when it fails or runs out of time, Ipopt solves the same tick from the
+same initial guess.  On the benchmark scenarios (``benchmarks/mpc.py``) 'fast' reaches Ipopt's
+optimum (objective within 1e-3 relative) in a quarter to a half of Ipopt's time.
+
+Alternatives that were measured: ``sqpmethod`` with ``qrqp`` or fatrop's QP interface (stopped in
+the first QP; with regularisation it converged linearly, 50 iterations); a Gauss-Newton SQP with
+hpipm (one QP takes 11 interior-point iterations, ~2.4 ms at N = 20 with 3 targets, and 2–3 SQP
+iterations a tick: slower than fatrop); CasADi's JIT of the NLP functions (fatrop 1.3× faster per
+tick at -O1, for ~25 s of C compilation per plan window).
 """
 
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import casadi as ca
@@ -55,18 +60,21 @@ class SolveOutput:
     iterations: int
     message: str
     wall_time_s: float
+    #: The NLP solver whose answer this is: 'ipopt' or 'fatrop'.
+    solved_by: str
 
 
 #: Barrier settings when the initial guess is the previous solution shifted: a small barrier
-#: parameter (and, for Ipopt, bound push) keeps the interior-point method near the warm start.
-#: fatrop keeps its default bound push: with bound_push ≤ 1e-4 (or mu_init 1e-6) it entered its
-#: restoration phase and never returned more often (examples/e5_focus_pull.yaml).  Known issue:
-#: fatrop (CasADi 3.8.2) can still hang inside one solve on some states of that example, with any
-#: mu_init tried (1e-5 … 0.1); the call cannot be interrupted in-process, so 'fast' solves in a
-#: forked worker (runtime.mpc.worker) that is replaced when it does not answer within the tick's
-#: CPU budget; that tick then fails over to the controller's fallback.
+#: parameter (and, for Ipopt, bound push) keeps the interior-point method near the warm start;
+#: the default mu_init 0.1 throws the warm start away.  fatrop, 3 targets, N = 20
+#: (benchmarks/mpc.py): mu_init 1e-5 takes 8.5 iterations a tick, 1e-7 takes 2.6 and 1e-8 3.3, to
+#: the same optimum.  Smaller values make fatrop fail more often on hard ticks of the examples
+#: (E5: 3 failed solves of 96 at 1e-5, 8 at 1e-7), which the Ipopt rescue absorbs.
 _WARM_IPOPT = {'ipopt.mu_init': 1e-6, 'ipopt.bound_push': 1e-8, 'ipopt.bound_frac': 1e-8}
-_WARM_FATROP = {'mu_init': 1e-5}
+_WARM_FATROP = {'mu_init': 1e-7}
+#: Wall-time budget (s) of one fatrop solve on the 'fast' path before Ipopt takes the tick over:
+#: about five times fatrop's p99 at N = 20 (cold solves included), a third of a 0.3 s tick.
+FATROP_BUDGET_S = 0.1
 
 
 class SolverPath:
@@ -79,6 +87,9 @@ class SolverPath:
             raise MpcError(msg)
         self.problem = problem
         self.kind = solver
+        self.max_cpu_time_s = max_cpu_time_s
+        self._worker: SolveWorker | None = None
+        self._rescue: SolverPath | None = None
         if solver == 'ipopt':
             opts: dict[str, Any] = {
                 'print_time': False,
@@ -98,26 +109,30 @@ class SolverPath:
             self._cold = ca.nlpsol('mpc_fatrop', 'fatrop', problem.nlp, {**opts, 'fatrop': fatrop})
             self._warm = ca.nlpsol('mpc_fatrop_warm', 'fatrop', problem.nlp,
                                    {**opts, 'fatrop': {**fatrop, **_WARM_FATROP}})
-        self.max_cpu_time_s = max_cpu_time_s
-        self._worker = SolveWorker(self._solve_here, max_cpu_time_s) if solver == 'fast' else None
+            self._worker = SolveWorker(self._solve_here, min(FATROP_BUDGET_S, max_cpu_time_s))
+            self._rescue = SolverPath(problem, 'ipopt', max_cpu_time_s)
 
     def solve(self, w0: np.ndarray, params: np.ndarray, lbg: np.ndarray, lbw: np.ndarray, ubw: np.ndarray,
               warm: bool = False) -> SolveOutput:
         """Solve from the initial guess ``w0`` (``warm``: the previous solution shifted).
 
         ``lbw``/``ubw`` fix x_0 (see ``Problem.bounds_with_initial_state``); the bounds may be the
-        problem's own or relaxed ones for this tick.  A 'fast' solve that does not return within
-        the CPU budget is reported as FAILED.
+        problem's own or relaxed ones for this tick.  On the 'fast' path a fatrop solve that fails
+        or outlasts :data:`FATROP_BUDGET_S` is redone by Ipopt; the wall time counts both.
         """
-        if self._worker is None:
+        if self._worker is None or self._rescue is None:
             return self._solve_here(w0, params, lbg, lbw, ubw, warm)
         try:
             out: SolveOutput = self._worker.call(w0, params, lbg, lbw, ubw, warm)
         except SolveTimeout as exc:
-            return SolveOutput(w=np.asarray(w0, float), lam_g=np.zeros(len(lbg)), lam_x=np.zeros(len(w0)),
-                               status=SolveStatus.FAILED, iterations=0, message=f'fatrop: {exc}',
-                               wall_time_s=self.max_cpu_time_s)
-        return out
+            reason, spent, iterations = f'fatrop: {exc}', self._worker.timeout_s, 0
+        else:
+            if out.status is SolveStatus.SUCCESS:
+                return out
+            reason, spent, iterations = f'fatrop: {out.message}', out.wall_time_s, out.iterations
+        rescue = self._rescue.solve(w0, params, lbg, lbw, ubw, warm)
+        return replace(rescue, iterations=iterations + rescue.iterations, wall_time_s=spent + rescue.wall_time_s,
+                       message=f'{reason}; ipopt: {rescue.message}')
 
     def _solve_here(self, w0: np.ndarray, params: np.ndarray, lbg: np.ndarray, lbw: np.ndarray, ubw: np.ndarray,
                     warm: bool) -> SolveOutput:
@@ -149,7 +164,8 @@ class SolverPath:
             iterations=int(stats.get('iter_count', 0)),
             message=message,
             wall_time_s=wall,
+            solved_by='ipopt' if self.kind == 'ipopt' else 'fatrop',
         )
 
 
-__all__ = ['SOLVERS', 'SolveOutput', 'SolverPath']
+__all__ = ['FATROP_BUDGET_S', 'SOLVERS', 'SolveOutput', 'SolverPath']

@@ -216,6 +216,7 @@ def test_occlusion_constraint_keeps_the_boxes_apart():
 def _assert_paths_agree_and_converge(loop):
     assert all(r.status is SolveStatus.SUCCESS and not r.fallback for r in loop.results)
     assert all(r.status is SolveStatus.SUCCESS and not r.fallback for r in loop.shadow)
+    assert all(r.solved_by == 'fatrop' for r in loop.shadow)
     assert max(objective_gap(a, b) for a, b in zip(loop.results, loop.shadow, strict=True)) <= 0.01
 
 

@@ -65,6 +65,7 @@ def test_infeasible_solve_reports_its_status_and_falls_back():
     assert res.fallback
     assert res.status is not SolveStatus.SUCCESS
     assert res.summary().status == 'fallback'
+    assert res.solved_by == ''
 
 
 def test_fallback_without_a_previous_plan_brakes_from_the_current_state():

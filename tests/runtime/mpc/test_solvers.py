@@ -1,0 +1,60 @@
+"""The 'fast' path: fatrop, and Ipopt for the ticks fatrop fails or does not finish in its budget."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import pytest
+
+from benchmarks.mpc import predictions, start_vehicle
+from runtime.mpc import Controller, SolveStatus
+from runtime.mpc.solvers import SolveOutput
+from runtime.mpc.worker import SolveWorker
+from tests.plans import cowboy_shot_plan
+
+
+def _never_returns(*_args: object) -> None:
+    time.sleep(60.0)
+
+
+def _fails_at_once(w0: np.ndarray, _params: np.ndarray, lbg: np.ndarray, *_rest: object) -> SolveOutput:
+    return SolveOutput(w=np.asarray(w0), lam_g=np.zeros(len(lbg)), lam_x=np.zeros(len(w0)),
+                       status=SolveStatus.FAILED, iterations=7, message='SOLVER_RET_UNKNOWN', wall_time_s=0.01,
+                       solved_by='fatrop')
+
+
+def _fast_controller_whose_fatrop_runs(fn, timeout_s: float):
+    plan = cowboy_shot_plan()
+    ctrl = Controller(plan, solver='fast')
+    for path in ctrl._paths.values():
+        path._worker.close()
+        path._worker = SolveWorker(fn, timeout_s)
+    return plan, ctrl
+
+
+def test_fatrop_answers_the_fast_paths_ticks():
+    plan = cowboy_shot_plan()
+    res = Controller(plan, solver='fast').step(0.0, start_vehicle(plan), predictions(plan, 0.0))
+    assert res.status is SolveStatus.SUCCESS and res.solved_by == 'fatrop'
+
+
+def test_a_fatrop_solve_that_never_returns_is_redone_by_ipopt_within_the_tick():
+    plan, ctrl = _fast_controller_whose_fatrop_runs(_never_returns, timeout_s=0.2)
+    reference = Controller(plan, solver='ipopt').step(0.0, start_vehicle(plan), predictions(plan, 0.0))
+    res = ctrl.step(0.0, start_vehicle(plan), predictions(plan, 0.0))
+    assert res.status is SolveStatus.SUCCESS and not res.fallback
+    assert res.solved_by == 'ipopt'
+    assert 'no answer within 0.2 s' in res.solver_message
+    assert res.objective == pytest.approx(reference.objective, rel=1e-6)
+    assert res.solve_time_s >= 0.2
+
+
+def test_a_failed_fatrop_solve_is_redone_by_ipopt_and_counts_both_solvers_iterations():
+    plan, ctrl = _fast_controller_whose_fatrop_runs(_fails_at_once, timeout_s=5.0)
+    reference = Controller(plan, solver='ipopt').step(0.0, start_vehicle(plan), predictions(plan, 0.0))
+    res = ctrl.step(0.0, start_vehicle(plan), predictions(plan, 0.0))
+    assert res.status is SolveStatus.SUCCESS and res.solved_by == 'ipopt'
+    assert res.solver_message.startswith('fatrop: SOLVER_RET_UNKNOWN; ipopt: Solve_Succeeded')
+    assert res.iterations == 7 + reference.iterations
+    assert res.objective == pytest.approx(reference.objective, rel=1e-6)
