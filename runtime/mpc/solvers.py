@@ -118,18 +118,21 @@ class SolverPath:
 
         ``lbw``/``ubw`` fix x_0 (see ``Problem.bounds_with_initial_state``); the bounds may be the
         problem's own or relaxed ones for this tick.  On the 'fast' path a fatrop solve that fails
-        or outlasts :data:`FATROP_BUDGET_S` is redone by Ipopt; the wall time counts both.
+        or outlasts :data:`FATROP_BUDGET_S` is redone by Ipopt; the wall time counts both, and the
+        pipe to fatrop's worker process.
         """
         if self._worker is None or self._rescue is None:
             return self._solve_here(w0, params, lbg, lbw, ubw, warm)
+        t0 = time.perf_counter()  # the pipe to the worker counts
         try:
             out: SolveOutput = self._worker.call(w0, params, lbg, lbw, ubw, warm)
         except SolveTimeout as exc:
-            reason, spent, iterations = f'fatrop: {exc}', self._worker.timeout_s, 0
+            reason, iterations = f'fatrop: {exc}', 0
         else:
             if out.status is SolveStatus.SUCCESS:
-                return out
-            reason, spent, iterations = f'fatrop: {out.message}', out.wall_time_s, out.iterations
+                return replace(out, wall_time_s=time.perf_counter() - t0)
+            reason, iterations = f'fatrop: {out.message}', out.iterations
+        spent = time.perf_counter() - t0
         rescue = self._rescue.solve(w0, params, lbg, lbw, ubw, warm)
         return replace(rescue, iterations=iterations + rescue.iterations, wall_time_s=spent + rescue.wall_time_s,
                        message=f'{reason}; ipopt: {rescue.message}')

@@ -4,7 +4,7 @@ fatrop (CasADi 3.8) has been seen never to return from one solve, and a running 
 interrupted inside the process.  The worker is forked after the solver is built, so it inherits
 it; each call sends the numeric arguments over a pipe and waits at most ``timeout_s``.  A worker
 that does not answer in time is killed and a fresh one forked, and the call raises
-:class:`SolveTimeout` so the controller can fall back.
+:class:`SolveTimeout` so the caller can solve the tick another way.
 """
 
 from __future__ import annotations
