@@ -54,8 +54,6 @@ class SolveOutput:
     """Raw answer of one solve."""
 
     w: np.ndarray
-    lam_g: np.ndarray
-    lam_x: np.ndarray
     status: SolveStatus
     iterations: int
     message: str
@@ -161,8 +159,6 @@ class SolverPath:
                 status = SolveStatus.FAILED
         return SolveOutput(
             w=np.asarray(sol['x'], float).ravel(),
-            lam_g=np.asarray(sol['lam_g'], float).ravel(),
-            lam_x=np.asarray(sol['lam_x'], float).ravel(),
             status=status,
             iterations=int(stats.get('iter_count', 0)),
             message=message,

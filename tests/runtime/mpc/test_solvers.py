@@ -18,10 +18,9 @@ def _never_returns(*_args: object) -> None:
     time.sleep(60.0)
 
 
-def _fails_at_once(w0: np.ndarray, _params: np.ndarray, lbg: np.ndarray, *_rest: object) -> SolveOutput:
-    return SolveOutput(w=np.asarray(w0), lam_g=np.zeros(len(lbg)), lam_x=np.zeros(len(w0)),
-                       status=SolveStatus.FAILED, iterations=7, message='SOLVER_RET_UNKNOWN', wall_time_s=0.01,
-                       solved_by='fatrop')
+def _fails_at_once(w0: np.ndarray, *_rest: object) -> SolveOutput:
+    return SolveOutput(w=np.asarray(w0), status=SolveStatus.FAILED, iterations=7, message='SOLVER_RET_UNKNOWN',
+                       wall_time_s=0.01, solved_by='fatrop')
 
 
 def _fast_controller_whose_fatrop_runs(fn, timeout_s: float):
