@@ -159,6 +159,7 @@ def three_target_plan(horizon: int = 5, solver: str = 'ipopt', duration_s: float
 
 def _stats(results: list[MpcResult]) -> dict[str, float | int]:
     ms = np.array([r.solve_time_s for r in results]) * 1e3
+    in_solver_ms = np.array([r.solver_time_s for r in results]) * 1e3
     it = np.array([r.iterations for r in results])
     failures = sum(1 for r in results if r.fallback or r.status is not SolveStatus.SUCCESS)
     return {
@@ -167,6 +168,9 @@ def _stats(results: list[MpcResult]) -> dict[str, float | int]:
         'p90_ms': round(float(np.percentile(ms, 90)), 3),
         'p99_ms': round(float(np.percentile(ms, 99)), 3),
         'max_ms': round(float(ms.max()), 3),
+        # The times above are what the controller waits; these leave out the hop to a worker process.
+        'in_solver_p50_ms': round(float(np.percentile(in_solver_ms, 50)), 3),
+        'in_solver_p99_ms': round(float(np.percentile(in_solver_ms, 99)), 3),
         'iterations_mean': round(float(it.mean()), 2),
         'iterations_max': int(it.max()),
         'failures': failures,

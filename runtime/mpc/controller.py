@@ -107,13 +107,14 @@ class Controller:
         warm = self._prev is not None and not self._prev_fallback
         out = path.solve(w0, params, lbg, lbw, ubw, warm=warm)
         ok, X, U, report = self._accept(problem, out, params, x_init, lbg, lbw, ubw)
-        iterations, solve_time = out.iterations, out.wall_time_s
+        iterations, solve_time, solver_time = out.iterations, out.wall_time_s, out.solver_time_s
         if not ok and warm and solve_time < 0.5 * self.plan.controller.max_cpu_time_s:
             # The warm-start settings keep the barrier small; a hard tick may need the default ones
             # (retried only while the tick's time budget allows).
             out = path.solve(w0, params, lbg, lbw, ubw, warm=False)
             ok, X, U, report = self._accept(problem, out, params, x_init, lbg, lbw, ubw)
             iterations, solve_time = iterations + out.iterations, solve_time + out.wall_time_s
+            solver_time += out.solver_time_s
         w = out.w
         if ok:
             costs_dm, objective_dm, _ = report
@@ -144,6 +145,7 @@ class Controller:
             cost_terms={key: costs[:, i].copy() for i, key in enumerate(COST_TERMS)},
             iterations=iterations,
             solve_time_s=solve_time,
+            solver_time_s=solver_time,
             objective=objective if np.isfinite(objective) else float('inf'),
             solver_message=out.message,
             solved_by='' if fallback else out.solved_by,

@@ -47,6 +47,7 @@ class MpcResult:
     #: Value of each cost term at each step, in the paper's units (see runtime.mpc.problem).
     cost_terms: dict[str, Array]
     iterations: int
+    #: Wall time (s) the controller waited for the solve(s) of this tick.
     solve_time_s: float
     #: The objective of the returned plan (paper units: Σ_{k≥1} J_k plus the input regularisation).
     objective: float = 0.0
@@ -54,6 +55,8 @@ class MpcResult:
     solver_message: str = ''
     #: The NLP solver whose answer the plan is ('ipopt' or 'fatrop'; '' for a fallback).
     solved_by: str = ''
+    #: Of ``solve_time_s``, the time (s) inside the NLP solvers (the rest: the hop to fatrop's worker).
+    solver_time_s: float = 0.0
     #: Name of the sequence active at each step's own time.
     segments: tuple[str, ...] = ()
 

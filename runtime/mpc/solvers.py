@@ -60,6 +60,8 @@ class SolveOutput:
     wall_time_s: float
     #: The NLP solver whose answer this is: 'ipopt' or 'fatrop'.
     solved_by: str
+    #: Of ``wall_time_s``, the time inside the NLP solver calls (the rest: the hop to fatrop's worker).
+    solver_time_s: float
 
 
 #: Barrier settings when the initial guess is the previous solution shifted: a small barrier
@@ -125,15 +127,15 @@ class SolverPath:
         try:
             out: SolveOutput = self._worker.call(w0, params, lbg, lbw, ubw, warm)
         except SolveTimeout as exc:
-            reason, iterations = f'fatrop: {exc}', 0
+            reason, iterations, in_solver = f'fatrop: {exc}', 0, self._worker.timeout_s
         else:
             if out.status is SolveStatus.SUCCESS:
                 return replace(out, wall_time_s=time.perf_counter() - t0)
-            reason, iterations = f'fatrop: {out.message}', out.iterations
+            reason, iterations, in_solver = f'fatrop: {out.message}', out.iterations, out.solver_time_s
         spent = time.perf_counter() - t0
         rescue = self._rescue.solve(w0, params, lbg, lbw, ubw, warm)
         return replace(rescue, iterations=iterations + rescue.iterations, wall_time_s=spent + rescue.wall_time_s,
-                       message=f'{reason}; ipopt: {rescue.message}')
+                       solver_time_s=in_solver + rescue.solver_time_s, message=f'{reason}; ipopt: {rescue.message}')
 
     def _solve_here(self, w0: np.ndarray, params: np.ndarray, lbg: np.ndarray, lbw: np.ndarray, ubw: np.ndarray,
                     warm: bool) -> SolveOutput:
@@ -163,6 +165,7 @@ class SolverPath:
             iterations=int(stats.get('iter_count', 0)),
             message=message,
             wall_time_s=wall,
+            solver_time_s=wall,
             solved_by='ipopt' if self.kind == 'ipopt' else 'fatrop',
         )
 

@@ -20,7 +20,7 @@ def _never_returns(*_args: object) -> None:
 
 def _fails_at_once(w0: np.ndarray, *_rest: object) -> SolveOutput:
     return SolveOutput(w=np.asarray(w0), status=SolveStatus.FAILED, iterations=7, message='SOLVER_RET_UNKNOWN',
-                       wall_time_s=0.01, solved_by='fatrop')
+                       wall_time_s=0.01, solved_by='fatrop', solver_time_s=0.01)
 
 
 def _fast_controller_whose_fatrop_runs(fn, timeout_s: float):
