@@ -22,10 +22,11 @@ Cost, per step, in the paper's units (the objective multiplies their sum by
 - J_p (eq. kind-cost): the paper's unsquared Frobenius norm has a kink at its minimum, so the
   rotation term is the *squared* one, w_R ‖R_wc − R*_wc‖²_F, summed entry by entry (on
   rotations it equals w_R · 2 (3 − tr(R*_wcᵀ R_wc)) and ‖R_dt − R*_dt‖²_F; off them, e.g. at an
-  interior-point iterate that breaks the dynamics, it stays convex in R), plus w_d (d − d*)² in m².  It also holds the level-horizon
-  penalty :data:`LEVEL_WEIGHT` · R[2, 1]² (R[2, 1]: world z of the camera's left axis; a real
-  gimbal has no roll).  The horizon is also *constrained*: |R[2, 1]| ≤ :data:`LEVEL_TOL` from
-  step 1 on (a bound on the state, so cheap); a start rolled by up to ΔT·Ω_max still recovers.
+  interior-point iterate that breaks the dynamics, it stays convex in R), plus w_d (d − d*)² in
+  m².  It also holds the level-horizon penalty :data:`LEVEL_WEIGHT` · R[2, 1]² (R[2, 1]: world z
+  of the camera's left axis; a real gimbal has no roll).  The horizon is also *constrained*:
+  |R[2, 1]| ≤ :data:`LEVEL_TOL` from step 1 on (a bound on the state, so cheap); a start rolled by
+  up to ΔT·Ω_max still recovers.
 - J_f (eq. jf-cost): w_f (f − f*)² with f in **mm**, the unit the paper's weights are for.
 - total: J_DoF + J_im + J_p + J_f + :data:`INPUT_WEIGHT` · Σ (u_i / u_max,i)², a small input
   regularisation that makes the optimum unique where the shot leaves a direction free.
@@ -233,7 +234,8 @@ def _segment_env(seg: Segment, t: Any, distance: Any) -> sexpr.Env:
     return sexpr.Env(variables, distance, backend=ca)
 
 
-def _stage_residuals(plan: Plan, seg: Segment, x: Any, t: Any, tp: dict[str, Any], tR: dict[str, Any]) -> dict[str, list[Any]]:
+def _stage_residuals(plan: Plan, seg: Segment, x: Any, t: Any, tp: dict[str, Any],
+                     tR: dict[str, Any]) -> dict[str, list[Any]]:
     """The residuals of segment ``seg``'s four cost terms at one step, as SX expressions.
 
     Each term is the sum of squares of its residuals (paper units, weights folded in as √w): the

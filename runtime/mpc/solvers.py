@@ -9,11 +9,12 @@ recursion over the stages; CasADi detects the stage structure (the variables and
 are ordered stage by stage, see ``problem.py``).  Started from the shifted solution, both paths
 use a small initial barrier parameter (see :data:`_WARM_IPOPT`, :data:`_WARM_FATROP`); a cold start
 (first tick, after a reset or a fallback) uses the defaults.  fatrop can fail, and has been seen
-never to return, on states where Ipopt converges in about 25 iterations (examples/e5_focus_pull.yaml),
-so a fatrop solve runs in a forked worker (``runtime.mpc.worker``) with a budget of
-:data:`FATROP_BUDGET_S`; when it fails or runs out of time, Ipopt solves the same tick from the
-same initial guess.  On the benchmark scenarios (``benchmarks/mpc.py``) 'fast' reaches Ipopt's
-optimum (objective within 1e-3 relative) in a quarter to a half of Ipopt's time.
+never to return (its inertia correction loops), on states where Ipopt converges in about 25
+iterations (examples/e5_focus_pull.yaml), so a fatrop solve runs in a forked worker
+(``runtime.mpc.worker``) with a budget of :data:`FATROP_BUDGET_S`; when it fails or runs out of
+time, Ipopt solves the same tick from the same initial guess.  On the benchmark scenarios
+(``benchmarks/mpc.py``) 'fast' reaches Ipopt's optimum (objective within 3e-4 relative) in 0.3–0.6
+of Ipopt's time.
 
 Alternatives that were measured: ``sqpmethod`` with ``qrqp`` or fatrop's QP interface (stopped in
 the first QP; with regularisation it converged linearly, 50 iterations); a Gauss-Newton SQP with
@@ -73,7 +74,8 @@ class SolveOutput:
 _WARM_IPOPT = {'ipopt.mu_init': 1e-6, 'ipopt.bound_push': 1e-8, 'ipopt.bound_frac': 1e-8}
 _WARM_FATROP = {'mu_init': 1e-7}
 #: Wall-time budget (s) of one fatrop solve on the 'fast' path before Ipopt takes the tick over:
-#: about five times fatrop's p99 at N = 20 (cold solves included), a third of a 0.3 s tick.
+#: about five times fatrop's p99 at N = 20, above its cold first solve (40–90 ms), a third of a
+#: 0.3 s tick.
 FATROP_BUDGET_S = 0.1
 
 
