@@ -67,9 +67,9 @@ class SolveOutput:
 
 #: Barrier settings when the initial guess is the previous solution shifted: a small barrier
 #: parameter (and, for Ipopt, bound push) keeps the interior-point method near the warm start;
-#: the default mu_init 0.1 throws the warm start away.  fatrop, 3 targets, N = 20
-#: (benchmarks/mpc.py): mu_init 1e-5 takes 8.5 iterations a tick, 1e-7 takes 2.6 and 1e-8 3.3, to
-#: the same optimum.  Smaller values make fatrop fail more often on hard ticks of the examples
+#: the default mu_init 0.1 throws the warm start away.  fatrop, 3 targets, N = 20, on 57 ticks
+#: recorded from benchmarks/mpc.py: mu_init 1e-5 takes 8.2 iterations a tick, 1e-7 takes 2.5 and
+#: 1e-8 3.3, to the same optimum (objective within 5e-4 of Ipopt's at tol 1e-9).  Smaller values make fatrop fail more often on hard ticks of the examples
 #: (E5: 3 failed solves of 96 at 1e-5, 8 at 1e-7), which the Ipopt rescue absorbs.
 _WARM_IPOPT = {'ipopt.mu_init': 1e-6, 'ipopt.bound_push': 1e-8, 'ipopt.bound_frac': 1e-8}
 _WARM_FATROP = {'mu_init': 1e-7}
