@@ -3,6 +3,9 @@ std_msgs/Header header
 # 'success', 'max_iterations', 'infeasible', 'failed' or 'fallback'.
 string status
 int32 iterations
+# The NLP solver whose answer this is: 'ipopt' or 'fatrop' (on the fast path, 'ipopt' is a tick
+# that Ipopt took over from fatrop); empty for a fallback.
+string solved_by
 # Wall-clock solve time (s).
 float64 solve_time_s
 # Value of each cost term at the first horizon step (NaN when the term is absent):

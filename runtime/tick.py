@@ -22,6 +22,8 @@ class SolveSummary:
     cost_terms: dict[str, float]
     #: Planned drone positions over the horizon (N+1, 3) m, world.
     p_world_plan: NDArray[np.float64]
+    #: The NLP solver whose answer this is: 'ipopt' or 'fatrop'; '' for a fallback (or unknown).
+    solved_by: str = ''
 
 
 @dataclass(frozen=True)

@@ -173,7 +173,7 @@ def mpc_status(stamp_ns: int, solve: SolveSummary) -> Any:
     costs = {f'cost_{k}': float(solve.cost_terms.get(k, math.nan)) for k in COST_TERMS}
     return _t()['shotlang_msgs/msg/MpcStatus'](
         header=header(stamp_ns), status=solve.status, iterations=int(solve.iterations),
-        solve_time_s=float(solve.solve_time_s), **costs,
+        solved_by=solve.solved_by, solve_time_s=float(solve.solve_time_s), **costs,
         extra_cost_names=list(extra), extra_cost_values=np.array(list(extra.values()), dtype=np.float64),
     )
 
@@ -196,8 +196,10 @@ def solve_summary(status: Any, path: Any | None) -> SolveSummary:
     costs.update(zip(status.extra_cost_names, (float(v) for v in status.extra_cost_values), strict=True))
     plan = (np.array([xyz(ps.pose.position) for ps in path.poses], dtype=float).reshape(-1, 3)
             if path is not None else np.zeros((0, 3)))
+    # Bags recorded before MpcStatus had solved_by decode with their own definition, without it.
     return SolveSummary(status=status.status, iterations=int(status.iterations),
-                        solve_time_s=float(status.solve_time_s), cost_terms=costs, p_world_plan=plan)
+                        solve_time_s=float(status.solve_time_s), cost_terms=costs, p_world_plan=plan,
+                        solved_by=str(getattr(status, 'solved_by', '')))
 
 
 def target_array(stamp_ns: int, targets: Sequence[TargetState], classes: dict[str, str],

@@ -41,7 +41,8 @@ the regularisation of u_0.
 
 Constraints: x_0 = current state (through its bounds, or as a parameter); the dynamics; input
 bounds (eq. inputConstraints); state bounds (eq. stateConstraints: geofence, speed
-‖v‖ ≤ v_max, intrinsic ranges, gimbal pitch via R[2, 0] = −sin(pitch)); collision
+‖v‖ ≤ v_max, intrinsic ranges (a fixed intrinsic is held by a zero rate bound instead), gimbal
+pitch via R[2, 0] = −sin(pitch)); collision
 (eq. collisionConstraints) ‖p − p_t‖ ≥ d_min from every target centre and, horizontally,
 d_min + radius from every obstacle axis (always, for every target and obstacle: d_min is a
 safety bound of C), and at step N that distance plus the braking distance from the closing
@@ -322,10 +323,16 @@ def bounds(plan: Plan) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     # R[2, 0] = −sin(pitch), pitch positive down.
     lbx[dyn.R20], ubx[dyn.R20] = -math.sin(d.gimbal_pitch_max_rad), -math.sin(d.gimbal_pitch_min_rad)
     lbx[dyn.R21], ubx[dyn.R21] = -LEVEL_TOL, LEVEL_TOL
-    for i, lim in ((dyn.FOCAL, cam.focal_length_m), (dyn.FOCUS, cam.focus_distance_m), (dyn.APERTURE, cam.aperture_fnum)):
-        lbx[i], ubx[i] = lim.min, lim.max
+    lens = (cam.focal_length_m, cam.focus_distance_m, cam.aperture_fnum)
+    for i, lim in zip((dyn.FOCAL, dyn.FOCUS, dyn.APERTURE), lens, strict=True):
+        # A fixed intrinsic has rate 0 and so keeps its measured value through the dynamics; a
+        # state bound as well would repeat that equality at every step, and fatrop (which turns
+        # lb = ub into an equality row) cannot factor the rank-deficient rows: on
+        # examples/e5_focus_pull.yaml it stalled in its inertia correction.
+        if not lim.fixed:
+            lbx[i], ubx[i] = lim.min, lim.max
     amax, gmax = d.acceleration_max_m_s2, d.gimbal_rate_max_rad_s
-    rates = [cam.focal_length_m.rate_max, cam.focus_distance_m.rate_max, cam.aperture_fnum.rate_max]
+    rates = [0.0 if lim.fixed else lim.rate_max for lim in lens]
     ubu = np.array([amax] * 3 + [gmax] * 3 + rates, float)
     return lbx, ubx, -ubu, ubu
 

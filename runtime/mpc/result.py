@@ -85,6 +85,7 @@ class MpcResult:
             solve_time_s=self.solve_time_s,
             cost_terms={k: float(v[0]) for k, v in self.cost_terms.items()},
             p_world_plan=self.p_world.copy(),
+            solved_by=self.solved_by,
         )
 
 

@@ -84,10 +84,11 @@ def metrics_tables(block: dict[str, Any]) -> str:
     sv = block.get('solver', {})
     parts.append(_table(
         ['ticks', 'min distance to obstacles (m)', 'min distance to targets (m)', 'solve p50 (ms)',
-         'solve p99 (ms)', 'mean iterations', 'failures', 'fallbacks', 'holds', 'ticks with a lost target'],
+         'solve p99 (ms)', 'mean iterations', 'solved by', 'failures', 'fallbacks', 'holds',
+         'ticks with a lost target'],
         [(block.get('ticks'), cl.get('min_obstacle_m'), cl.get('min_target_m'), sv.get('p50_ms'), sv.get('p99_ms'),
-          sv.get('mean_iterations'), sv.get('failures'), sv.get('fallbacks'), sv.get('holds'),
-          sv.get('ticks_with_lost_target'))]))
+          sv.get('mean_iterations'), ', '.join(f'{k} {n}' for k, n in sv.get('solved_by', {}).items()),
+          sv.get('failures'), sv.get('fallbacks'), sv.get('holds'), sv.get('ticks_with_lost_target'))]))
     pe = block.get('perception')
     if pe:
         parts.append(_table(

@@ -8,6 +8,7 @@ that cannot be computed (no tick framed the point, the far limit was infinite) i
 from __future__ import annotations
 
 import math
+from collections import Counter
 from collections.abc import Sequence
 from typing import Any
 
@@ -124,6 +125,8 @@ def _block(plan: Plan, ser: Series, m: NDArray[np.bool_]) -> dict[str, Any]:
         'failures': sum(1 for s in statuses if s not in GOOD_STATUSES and s != 'none'),
         'fallbacks': sum(1 for s in statuses if s == 'fallback'),
         'holds': sum(1 for s in statuses if s == 'none'),
+        # On the fast path, the ticks solved by 'ipopt' are those Ipopt took over from fatrop.
+        'solved_by': dict(sorted(Counter(s for s, keep in zip(ser.solved_by, m, strict=True) if keep and s).items())),
         'ticks_with_lost_target': int(ser.lost[m].sum()),
     }
     block: dict[str, Any] = {

@@ -83,6 +83,8 @@ class Series:
     solve_time_s: Array
     iterations: Array
     solve_status: list[str]
+    #: Per tick, the NLP solver that answered ('' for a fallback or a hold).
+    solved_by: list[str]
     lost: NDArray[np.bool_]
     cost_terms: dict[str, Array] = field(default_factory=dict)
     #: Estimated vs true target poses (scored only when the ticks carry both).
@@ -157,6 +159,7 @@ def build_series(plan: Plan, ticks: Sequence[Tick]) -> Series:
         solve_time_s=_nan(n),
         iterations=_nan(n),
         solve_status=[],
+        solved_by=[],
         lost=np.array([bool(tk.lost_targets) for tk in ticks], dtype=bool),
         cost_terms={k: _nan(n) for k in cost_keys},
         perception=build_perception_series(target_names, ticks),
@@ -223,6 +226,7 @@ def build_series(plan: Plan, ticks: Sequence[Tick]) -> Series:
             for k, val in tk.solve.cost_terms.items():
                 ser.cost_terms[k][i] = val
         ser.solve_status.append(tk.solve.status if tk.solve is not None else 'none')
+        ser.solved_by.append(tk.solve.solved_by if tk.solve is not None else '')
         if i + 1 < n and tk.solve is not None and len(tk.solve.p_world_plan) > 1:
             ser.plan_following_error_m[i] = float(np.linalg.norm(
                 np.asarray(ticks[i + 1].vehicle.p_world) - np.asarray(tk.solve.p_world_plan[1])))

@@ -60,7 +60,8 @@ def ticks(plan: Plan, duration_s: float | None = None, frames: bool = True) -> l
         v = vehicle_at(plan, t)
         solve = SolveSummary('success' if k % 5 else 'max_iterations', 7 + k % 3, 0.01 * (1 + k % 4),
                              {'dof': 1.5, 'im': 2.0 + k, 'p': 0.25, 'f': 0.0, 'total': 3.75 + k},
-                             np.array([v.p_world + np.array([0.5 * dt * i, 0.0, 0.0]) for i in range(6)]))
+                             np.array([v.p_world + np.array([0.5 * dt * i, 0.0, 0.0]) for i in range(6)]),
+                             solved_by='ipopt' if k % 7 == 3 else 'fatrop')
         sp = tuple(vehicle_at(plan, t + i * dt / 4) for i in range(4))
         out.append(Tick(
             t_s=t, segment=plan.segment_at(t).name, vehicle=v, targets_true=(actor(t),), targets_est=(estimate(t),),

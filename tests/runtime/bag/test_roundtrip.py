@@ -50,7 +50,7 @@ def test_targets_truth_and_estimates_come_back(read_back: list[Tick], flight_tic
 def test_solve_summary_comes_back(read_back: list[Tick], flight_ticks: list[Tick]) -> None:
     a, b = flight_ticks[5].solve, read_back[5].solve
     assert a is not None and b is not None
-    assert (b.status, b.iterations, b.cost_terms) == (a.status, a.iterations, a.cost_terms)
+    assert (b.status, b.iterations, b.cost_terms, b.solved_by) == (a.status, a.iterations, a.cost_terms, a.solved_by)
     assert b.solve_time_s == pytest.approx(a.solve_time_s) and _close(a.p_world_plan, b.p_world_plan)
 
 

@@ -5,13 +5,15 @@ from __future__ import annotations
 import math
 from dataclasses import replace
 
+import casadi as ca
 import numpy as np
 import pytest
 
 from runtime.mpc import Controller, MpcError
 from runtime.mpc import dynamics as dyn
-from runtime.mpc.problem import bounds, occluders, occlusion_pairs, viewpoint_rotation_tc
+from runtime.mpc.problem import bounds, build_problem, occluders, occlusion_pairs, viewpoint_rotation_tc
 from runtime.state import yaw_rotation
+from shotlang.plan import IntrinsicLimits
 from tests.plans import cowboy_shot_plan, dolly_zoom_plan
 
 
@@ -40,6 +42,32 @@ def test_gimbal_pitch_range_bounds_the_optical_axis_z_component():
     # pitch in [−45°, 60°] (positive down) ⇔ R[2, 0] = −sin(pitch) in [−sin 60°, sin 45°].
     assert lbx[dyn.R20] == pytest.approx(-math.sin(math.radians(60)))
     assert ubx[dyn.R20] == pytest.approx(math.sin(math.radians(45)))
+
+
+def fixed_aperture_plan():
+    plan = cowboy_shot_plan()
+    return replace(plan, camera=replace(plan.camera, aperture_fnum=IntrinsicLimits(2.8, 2.8, 0.0, 2.8)))
+
+
+def test_a_fixed_intrinsic_is_held_by_a_zero_rate_not_by_a_state_bound():
+    lbx, ubx, lbu, ubu = bounds(fixed_aperture_plan())
+    assert (lbx[dyn.APERTURE], ubx[dyn.APERTURE]) == (-math.inf, math.inf)
+    assert (lbu[dyn.NU - 1], ubu[dyn.NU - 1]) == (0.0, 0.0)
+
+
+def test_the_equality_rows_fatrop_sees_have_full_rank_with_a_fixed_aperture():
+    # fatrop turns every variable with lb = ub into an equality row beside the dynamics; the rows
+    # must stay independent or its factorisation cannot be regularised.
+    plan = fixed_aperture_plan()
+    problem = build_problem(plan, (0,))
+    x_init = dyn.pack_state(np.array(plan.drone.start_position_world), np.zeros(3), np.eye(3), 35e-3, 8.0, 2.8)
+    lbw, ubw = problem.bounds_with_initial_state(x_init)
+    w, g = problem.nlp['x'], problem.nlp['g']
+    jac = ca.Function('jac_g', [w, problem.nlp['p']], [ca.jacobian(g, w)])
+    n_p = problem.nlp['p'].numel()
+    J = np.asarray(jac(np.random.default_rng(0).normal(size=w.numel()), np.ones(n_p)), float)
+    rows = np.vstack([J[np.asarray(problem.equality)], np.eye(w.numel())[lbw == ubw]])
+    assert np.linalg.matrix_rank(rows) == rows.shape[0]
 
 
 def test_obstacles_named_for_occlusion_become_boxes_of_their_cylinder():

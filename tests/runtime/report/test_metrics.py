@@ -129,6 +129,14 @@ def test_solver_percentiles_failures_and_fallbacks():
     assert solver['max_iterations'] == 99
 
 
+def test_the_solver_block_counts_the_ticks_each_nlp_solver_answered():
+    by = ['fatrop'] * 6 + ['ipopt']  # on the fast path: one tick Ipopt took over from fatrop
+    ticks = [tick(0.3 * k, 'cowboy-shot', sol=solve(solved_by=s)) for k, s in enumerate(by)]
+    ticks.append(tick(2.1, 'cowboy-shot', sol=solve(status='fallback')))
+    solver = summarize(cowboy_shot_plan(), ticks)['sequences'][0]['solver']
+    assert solver['solved_by'] == {'fatrop': 6, 'ipopt': 1}
+
+
 def test_holds_count_ticks_without_a_solve_apart_from_ticks_with_a_lost_target():
     ticks = [tick(0.3 * k, 'cowboy-shot') for k in range(4)]
     ticks[1] = replace(ticks[1], solve=None, lost_targets=('actor',))  # filmed target lost: hold
