@@ -41,8 +41,8 @@ the regularisation of u_0.
 
 Constraints: x_0 = current state (through its bounds, or as a parameter); the dynamics; input
 bounds (eq. inputConstraints); state bounds (eq. stateConstraints: geofence, speed
-‖v‖ ≤ v_max, intrinsic ranges (a fixed intrinsic is held by a zero rate bound instead), gimbal
-pitch via R[2, 0] = −sin(pitch)); collision
+‖v‖ ≤ v_max, intrinsic ranges, gimbal pitch via R[2, 0] = −sin(pitch); none on a state its
+input cannot move, a fixed intrinsic or a gimbal with rate 0); collision
 (eq. collisionConstraints) ‖p − p_t‖ ≥ d_min from every target centre and, horizontally,
 d_min + radius from every obstacle axis (always, for every target and obstacle: d_min is a
 safety bound of C), and at step N that distance plus the braking distance from the closing
@@ -320,15 +320,17 @@ def bounds(plan: Plan) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     lbx, ubx = np.full(dyn.NX, -np.inf), np.full(dyn.NX, np.inf)
     lbx[dyn.P], ubx[dyn.P] = d.geofence.min_world, d.geofence.max_world
     # Speed is bounded by ‖v‖ ≤ v_max (a path constraint); per-axis bounds would only add rows.
-    # R[2, 0] = −sin(pitch), pitch positive down.
-    lbx[dyn.R20], ubx[dyn.R20] = -math.sin(d.gimbal_pitch_max_rad), -math.sin(d.gimbal_pitch_min_rad)
-    lbx[dyn.R21], ubx[dyn.R21] = -LEVEL_TOL, LEVEL_TOL
+    # A state that its input cannot move (a fixed intrinsic, a gimbal with rate 0) keeps its
+    # measured value through the dynamics, and gets no state bound: with lb = ub the bound would
+    # repeat that equality at every step, and fatrop (which turns lb = ub into an equality row)
+    # cannot factor rank-deficient rows (on examples/e5_focus_pull.yaml its inertia correction
+    # never ended); with lb < ub a measured value outside it would make the problem infeasible.
+    if d.gimbal_rate_max_rad_s > 0:
+        # R[2, 0] = −sin(pitch), pitch positive down.
+        lbx[dyn.R20], ubx[dyn.R20] = -math.sin(d.gimbal_pitch_max_rad), -math.sin(d.gimbal_pitch_min_rad)
+        lbx[dyn.R21], ubx[dyn.R21] = -LEVEL_TOL, LEVEL_TOL
     lens = (cam.focal_length_m, cam.focus_distance_m, cam.aperture_fnum)
     for i, lim in zip((dyn.FOCAL, dyn.FOCUS, dyn.APERTURE), lens, strict=True):
-        # A fixed intrinsic has rate 0 and so keeps its measured value through the dynamics; a
-        # state bound as well would repeat that equality at every step, and fatrop (which turns
-        # lb = ub into an equality row) cannot factor the rank-deficient rows: on
-        # examples/e5_focus_pull.yaml it stalled in its inertia correction.
         if not lim.fixed:
             lbx[i], ubx[i] = lim.min, lim.max
     amax, gmax = d.acceleration_max_m_s2, d.gimbal_rate_max_rad_s

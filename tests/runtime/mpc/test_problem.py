@@ -49,16 +49,29 @@ def fixed_aperture_plan():
     return replace(plan, camera=replace(plan.camera, aperture_fnum=IntrinsicLimits(2.8, 2.8, 0.0, 2.8)))
 
 
+def fixed_gimbal_plan():
+    plan = cowboy_shot_plan()
+    return replace(plan, drone=replace(plan.drone, gimbal_rate_max_rad_s=0.0, gimbal_pitch_min_rad=0.0,
+                                       gimbal_pitch_max_rad=0.0))
+
+
 def test_a_fixed_intrinsic_is_held_by_a_zero_rate_not_by_a_state_bound():
     lbx, ubx, lbu, ubu = bounds(fixed_aperture_plan())
     assert (lbx[dyn.APERTURE], ubx[dyn.APERTURE]) == (-math.inf, math.inf)
     assert (lbu[dyn.NU - 1], ubu[dyn.NU - 1]) == (0.0, 0.0)
 
 
-def test_the_equality_rows_fatrop_sees_have_full_rank_with_a_fixed_aperture():
+def test_a_gimbal_with_rate_0_bounds_neither_pitch_nor_roll():
+    lbx, ubx, lbu, ubu = bounds(fixed_gimbal_plan())
+    assert np.all(np.isinf(lbx[dyn.R])) and np.all(np.isinf(ubx[dyn.R]))
+    assert np.all(lbu[dyn.OMEGA] == 0.0) and np.all(ubu[dyn.OMEGA] == 0.0)
+
+
+@pytest.mark.parametrize('make_plan', [fixed_aperture_plan, fixed_gimbal_plan])
+def test_the_equality_rows_fatrop_sees_have_full_rank(make_plan):
     # fatrop turns every variable with lb = ub into an equality row beside the dynamics; the rows
     # must stay independent or its factorisation cannot be regularised.
-    plan = fixed_aperture_plan()
+    plan = make_plan()
     problem = build_problem(plan, (0,))
     x_init = dyn.pack_state(np.array(plan.drone.start_position_world), np.zeros(3), np.eye(3), 35e-3, 8.0, 2.8)
     lbw, ubw = problem.bounds_with_initial_state(x_init)
