@@ -139,3 +139,17 @@ def test_e1_plane_tracked_from_images_in_the_closed_loop_stays_within_measured_b
     assert pe['velocity_rmse_m_s'] < 2.0
     assert pe['yaw_rmse_deg'] < 15.0
     assert [s['targets']['plane']['in_frame_fraction'] for s in res.summary['sequences']] == [1.0, 1.0, 1.0, 1.0]
+
+
+@pytest.mark.slow
+def test_e5_held_still_by_a_1_mm_s_speed_bound_is_flown_by_fatrop(tmp_path):
+    from shotlang.compile import compile as compile_script
+    from shotlang.load import load
+
+    plan = compile_script(load(ROOT / 'examples' / 'e5_focus_pull.yaml'), check=False)
+    res = dry_run(plan, tmp_path, video=False, record_bag=False, progress=False, perception='images', solver='fast')
+    solver = res.summary['total']['solver']
+    # Measured: fatrop 94 of 96 ticks, Ipopt 2.  With the speed row divided by v_max² fatrop
+    # answered 89: 7 ticks it never finished went to Ipopt after the 0.1 s budget.
+    assert solver['solved_by'].get('fatrop', 0) >= 92
+    assert solver['fallbacks'] == 0
