@@ -85,13 +85,13 @@ INPUT_WEIGHT = 1.0
 #: Unit of the focal length in J_f (the paper's weights are for mm).
 FOCAL_UNIT_M = 1e-3
 _DIST_EPS2 = 1e-6
-#: The speed row is ‖v‖² / (v_max · this) ≤ v_max / this (m/s), instead of ‖v‖² / v_max² ≤ 1:
-#: its curvature is then 2 / (v_max · this), not 2 / v_max².  With the 1 mm/s bound that holds
-#: the drone still in examples/e5_focus_pull.yaml, 1/v_max² (curvature 2e6) left fatrop's inertia
-#: correction without end on 7 of 96 ticks (image perception); at 0.01 m/s none, and fatrop
-#: answers 94 of the 96 (1 m/s: 90; 0.1 m/s: 87).  On examples/e6_chair.yaml (0.15 m/s) fatrop
-#: answers 88 of 100 ticks (82 at 1 m/s), and the benchmark's iterations are unchanged.
-SPEED_SCALE_M_S = 0.01
+#: The speed row is ‖v‖² / (v_max · max(v_max, this)) ≤ v_max / max(v_max, this): ‖v‖² / v_max² ≤ 1
+#: for any v_max of at least this (m/s), and below it a curvature of at most 2 / (v_max · this).
+#: With the 1 mm/s bound that holds the drone still in examples/e5_focus_pull.yaml, ‖v‖² / v_max²
+#: (curvature 2e6) left fatrop's inertia correction without end on 7 of 96 ticks flown with
+#: image perception; at 1 cm/s on none, and fatrop answers 94 of the 96 (at 10 cm/s 87, at 1 m/s
+#: 90).  Applied to every v_max, 1 cm/s cost the 1-target benchmark at N = 20 one iteration a tick.
+SPEED_SCALE_MIN_M_S = 0.01
 #: Keep x_0 among the decision variables (fixed through its bounds) rather than as a parameter.
 LIFT_INITIAL_STATE = True
 
@@ -416,7 +416,8 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
         if k >= 1:
             v = x[dyn.V]
             vmax = drone.velocity_max_m_s
-            add(ca.dot(v, v) / (vmax * SPEED_SCALE_M_S), -np.inf, vmax / SPEED_SCALE_M_S, False)
+            speed_scale = vmax * max(vmax, SPEED_SCALE_MIN_M_S)  # m²/s²
+            add(ca.dot(v, v) / speed_scale, -np.inf, vmax**2 / speed_scale, False)
             p = x[dyn.P]
             dmin = drone.safety_distance_m
             for i, tgt in enumerate(targets):
