@@ -94,6 +94,7 @@ class Controller:
         seg_idx = [plan.segment_index_at(float(t)) for t in t_steps]
         window = self._window_of[seg_idx[0]]
         problem, path = self._problems[window], self._paths[window]
+        path.prepare()
         masks = np.zeros((N + 1, len(window)))
         for k, s in enumerate(seg_idx):
             masks[k, s - window[0]] = 1.0

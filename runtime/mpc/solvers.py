@@ -114,6 +114,11 @@ class SolverPath:
             self._worker = SolveWorker(self._solve_here, min(FATROP_BUDGET_S, max_cpu_time_s))
             self._rescue = SolverPath(problem, 'ipopt', max_cpu_time_s)
 
+    def prepare(self) -> None:
+        """A solve follows soon: wake fatrop's worker now, while the caller builds the parameters."""
+        if self._worker is not None:
+            self._worker.wake()
+
     def solve(self, w0: np.ndarray, params: np.ndarray, lbg: np.ndarray, lbw: np.ndarray, ubw: np.ndarray,
               warm: bool = False) -> SolveOutput:
         """Solve from the initial guess ``w0`` (``warm``: the previous solution shifted).

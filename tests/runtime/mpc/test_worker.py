@@ -36,3 +36,13 @@ def test_an_exception_in_the_worker_reaches_the_caller() -> None:
         worker.call('a', 0.0)
     assert worker.call(5.0, 0.0) == 25.0
     worker.close()
+
+
+def test_a_woken_worker_answers_the_call_that_follows_and_one_long_after():
+    worker = SolveWorker(_slow_square, timeout_s=5.0)
+    worker.wake()
+    assert worker.call(6.0, 0.0) == 36.0
+    worker.wake()  # a wake-up no call follows within its spin: the worker blocks again
+    time.sleep(0.05)
+    assert worker.call(7.0, 0.0) == 49.0
+    worker.close()
