@@ -8,12 +8,16 @@ previous solution shifted by one step).
 recursion over the stages; CasADi detects the stage structure (the variables and constraints
 are ordered stage by stage, see ``problem.py``).  Started from the shifted solution, both paths
 use a small initial barrier parameter (see :data:`_WARM_IPOPT`, :data:`_WARM_FATROP`); a cold start
-(first tick, after a reset or a fallback) uses the defaults.  fatrop can fail, and has been seen
-never to return (its inertia correction loops), on states where Ipopt converges in about 25
-iterations (examples/e5_focus_pull.yaml), so a fatrop solve runs in a forked worker
-(``runtime.mpc.worker``) with a budget of :data:`FATROP_BUDGET_S`; when it fails or runs out of
-time, Ipopt solves the same tick from the same initial guess.  On the benchmark scenarios
-(``benchmarks/mpc.py``) 'fast' reaches Ipopt's optimum (objective within 3e-4 relative) in 0.3–0.6
+(first tick, after a reset or a fallback) uses the defaults.  fatrop can fail on states where
+Ipopt converges, and its inertia correction has no limit: fatrop 1.1.8 retries the search
+direction with a larger (or, for a rank-deficient Jacobian, the same) regularisation until the
+factorisation succeeds, and never returned on examples/e5_focus_pull.yaml.  The two causes found
+there are removed in ``problem.py`` (a fixed intrinsic's repeated equality rows; the speed row's
+scaling at a 1 mm/s bound), but a C loop cannot be interrupted inside the process (CasADi keeps
+the GIL), so a fatrop solve runs in a forked worker (``runtime.mpc.worker``) with a budget of
+:data:`FATROP_BUDGET_S`; when it fails or runs out of time, Ipopt solves the same tick from the
+same initial guess.  On the benchmark scenarios
+(``benchmarks/mpc.py``) 'fast' reaches Ipopt's optimum (objective within 3e-4 relative) in 0.29–0.69
 of Ipopt's time.
 
 Alternatives that were measured: ``sqpmethod`` with ``qrqp`` or fatrop's QP interface (stopped in
