@@ -16,9 +16,8 @@ there are removed in ``problem.py`` (a fixed intrinsic's repeated equality rows;
 scaling at a 1 mm/s bound), but a C loop cannot be interrupted inside the process (CasADi keeps
 the GIL), so a fatrop solve runs in a forked worker (``runtime.mpc.worker``) with a budget of
 :data:`FATROP_BUDGET_S`; when it fails or runs out of time, Ipopt solves the same tick from the
-same initial guess.  On the benchmark scenarios
-(``benchmarks/mpc.py``) 'fast' reaches Ipopt's optimum (objective within 3e-4 relative) in 0.29–0.69
-of Ipopt's time.
+same initial guess.  On the benchmark scenarios (``benchmarks/mpc.py``) 'fast' reaches Ipopt's
+optimum (objective within 3e-4 relative) in 0.29–0.69 of Ipopt's time.
 
 Alternatives that were measured: ``sqpmethod`` with ``qrqp`` or fatrop's QP interface (stopped in
 the first QP; with regularisation it converged linearly, 50 iterations); a Gauss-Newton SQP with

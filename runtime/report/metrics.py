@@ -126,7 +126,8 @@ def _block(plan: Plan, ser: Series, m: NDArray[np.bool_]) -> dict[str, Any]:
         'fallbacks': sum(1 for s in statuses if s == 'fallback'),
         'holds': sum(1 for s in statuses if s == 'none'),
         # On the fast path, the ticks solved by 'ipopt' are those Ipopt took over from fatrop.
-        'solved_by': dict(sorted(Counter(s for s, keep in zip(ser.solved_by, m, strict=True) if keep and s).items())),
+        'solved_by': dict(sorted(Counter(
+            s for s, keep in zip(ser.solved_by, m, strict=True) if keep and s).items())),
         'ticks_with_lost_target': int(ser.lost[m].sum()),
     }
     block: dict[str, Any] = {

@@ -24,7 +24,8 @@ def vehicle(t_s: float = 0.0, p=(0.0, -10.0, 0.9), yaw_rad: float = math.pi / 2,
                         f_m, F_m, A)
 
 
-def solve(time_s: float = 0.05, iterations: int = 10, status: str = 'success', solved_by: str = 'ipopt') -> SolveSummary:
+def solve(time_s: float = 0.05, iterations: int = 10, status: str = 'success',
+          solved_by: str = 'ipopt') -> SolveSummary:
     """A solve summary with the given time and status."""
     return SolveSummary(status, iterations, time_s, {'total': 1.0, 'im': 0.5}, np.zeros((6, 3)),
                         solved_by='' if status == 'fallback' else solved_by)
