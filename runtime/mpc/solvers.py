@@ -72,8 +72,11 @@ class SolveOutput:
 #: parameter (and, for Ipopt, bound push) keeps the interior-point method near the warm start;
 #: the default mu_init 0.1 throws the warm start away.  fatrop, 3 targets, N = 20, on 57 ticks
 #: recorded from benchmarks/mpc.py: mu_init 1e-5 takes 8.2 iterations a tick, 1e-7 takes 2.5 and
-#: 1e-8 3.3, to the same optimum (objective within 5e-4 of Ipopt's at tol 1e-9).  Smaller values make fatrop fail more often on hard ticks of the examples
-#: (E5: 3 failed solves of 96 at 1e-5, 8 at 1e-7), which the Ipopt rescue absorbs.
+#: 1e-8 3.3, to the same optimum (objective within 5e-4 of Ipopt's at tol 1e-9).  Smaller values
+#: make fatrop fail more often on hard ticks of the examples (E5, before its fixes in problem.py:
+#: 3 failed solves of 96 at 1e-5, 8 at 1e-7), which the Ipopt rescue absorbs.  Capping the warm
+#: solve at 50 iterations (instead of 200) would hand 61 of E1's 240 ticks (image perception) to
+#: Ipopt instead of 12.
 _WARM_IPOPT = {'ipopt.mu_init': 1e-6, 'ipopt.bound_push': 1e-8, 'ipopt.bound_frac': 1e-8}
 _WARM_FATROP = {'mu_init': 1e-7}
 #: Wall-time budget (s) of one fatrop solve on the 'fast' path before Ipopt takes the tick over:
