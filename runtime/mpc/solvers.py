@@ -19,6 +19,11 @@ the GIL), so a fatrop solve runs in a forked worker (``runtime.mpc.worker``) wit
 same initial guess.  On the benchmark scenarios (``benchmarks/mpc.py``) 'fast' reaches Ipopt's
 optimum (objective within 3e-4 relative) in 0.29–0.69 of Ipopt's time.
 
+CasADi 3.8.2 keeps fatrop's solver from call to call and rebuilds it when a stage's count of fixed
+(lb = ub) or bounded entries changes; the rebuilt solver runs without the options given here
+(mu_init back to 0.1).  The controller's bound relaxations therefore move bounds but never fix,
+free or unbound one.
+
 Alternatives that were measured: ``sqpmethod`` with ``qrqp`` or fatrop's QP interface (stopped in
 the first QP; with regularisation it converged linearly, 50 iterations); a Gauss-Newton SQP with
 hpipm (one QP takes 11 interior-point iterations, ~2.4 ms at N = 20 with 3 targets, and 2–3 SQP

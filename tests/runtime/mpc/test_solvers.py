@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
 from benchmarks.mpc import predictions, start_vehicle
 from runtime.mpc import Controller, SolveStatus
+from runtime.mpc import dynamics as dyn
 from runtime.mpc.solvers import SolveOutput
 from runtime.mpc.worker import SolveWorker
 from tests.plans import cowboy_shot_plan
@@ -57,3 +59,29 @@ def test_a_failed_fatrop_solve_is_redone_by_ipopt_and_counts_both_solvers_iterat
     assert res.solver_message.startswith('fatrop: SOLVER_RET_UNKNOWN; ipopt: Solve_Succeeded')
     assert res.iterations == 7 + reference.iterations
     assert res.objective == pytest.approx(reference.objective, rel=1e-6)
+
+
+def _structure(lbw: np.ndarray, ubw: np.ndarray, lbg: np.ndarray, ubg: np.ndarray) -> list[np.ndarray]:
+    """What fatrop's solver is built for: which variables and rows are fixed, and which bounds finite."""
+    return [lbw == ubw, np.isfinite(lbw), np.isfinite(ubw), lbg == ubg, np.isfinite(lbg), np.isfinite(ubg)]
+
+
+@pytest.mark.parametrize('p_world', [(3.0, -12.0, 2.0), (3.0, -12.0, 0.3), (0.0, -1.2, 0.9)],
+                         ids=['free', 'under-the-geofence-floor', 'inside-d_min'])
+def test_relaxed_bounds_keep_the_structure_fatrops_solver_was_built_for(p_world):
+    # CasADi 3.8.2 keeps fatrop's solver between calls and rebuilds it when a stage's count of
+    # fixed or bounded entries changes; the rebuilt solver drops the options (mu_init back to 0.1:
+    # a warm tick of the benchmark took 29 iterations instead of 2).
+    plan = cowboy_shot_plan()
+    ctrl = Controller(plan, solver='fast')
+    problem = ctrl._problems[ctrl._window_of[0]]
+    veh = replace(start_vehicle(plan), p_world=np.array(p_world))
+    x_init = dyn.pack_state(veh.p_world, veh.v_world, veh.R_wc, veh.focal_length_m, veh.focus_distance_m,
+                            veh.aperture_fnum)
+    target_p, _ = ctrl._target_params(predictions(plan, 0.0))
+    lbg, lbw, ubw = ctrl._relaxed_bounds(problem, x_init, target_p)
+    lbw0, ubw0 = problem.bounds_with_initial_state(x_init)
+    assert (p_world[2] < 0.5) == np.any(lbw != lbw0) and (p_world[1] > -2.0) == np.any(lbg != problem.lbg)
+    for relaxed, built in zip(_structure(lbw, ubw, lbg, problem.ubg),
+                              _structure(lbw0, ubw0, problem.lbg, problem.ubg), strict=True):
+        np.testing.assert_array_equal(relaxed, built)
