@@ -172,26 +172,35 @@ class Controller:
             # Full acceleration away from the bound for k steps (exact for the ZOH model).
             return distance - k * self.dt * closing + 0.5 * a_max * (k * self.dt) ** 2
 
+        # (distance, closing speed) now, per target or obstacle: the same for each of its rows.
+        approach: dict[tuple[int | None, int | None], tuple[float, float]] = {}
         for row in problem.collision_rows:
-            if row.target_index is not None:
-                away = p0 - target_p[0, row.target_index]
-                v_rel = v0 - (target_p[1, row.target_index] - target_p[0, row.target_index]) / self.dt
-            else:
-                obs = self.plan.obstacles[row.obstacle_index or 0]
-                away = np.array([p0[0] - obs.position_world[0], p0[1] - obs.position_world[1], 0.0])
-                v_rel = np.array([v0[0], v0[1], 0.0])
-            d0 = float(np.linalg.norm(away))
-            closing = max(0.0, -float(v_rel @ away) / max(d0, 1e-9))
+            key = (row.target_index, row.obstacle_index)
+            if key not in approach:
+                if row.target_index is not None:
+                    away = p0 - target_p[0, row.target_index]
+                    v_rel = v0 - (target_p[1, row.target_index] - target_p[0, row.target_index]) / self.dt
+                else:
+                    obs = self.plan.obstacles[row.obstacle_index or 0]
+                    away = np.array([p0[0] - obs.position_world[0], p0[1] - obs.position_world[1], 0.0])
+                    v_rel = np.array([v0[0], v0[1], 0.0])
+                d0 = float(np.linalg.norm(away))
+                approach[key] = d0, max(0.0, -float(v_rel @ away) / max(d0, 1e-9))
+            d0, closing = approach[key]
+            if d0 >= row.radius_m - RELAX_TRIGGER_M:
+                continue
             allowed = reach(d0, closing, row.step)
-            if d0 < row.radius_m - RELAX_TRIGGER_M and allowed < row.radius_m:
+            if allowed < row.radius_m:
                 lbg[row.row] = (max(0.1 * row.radius_m, allowed) / row.radius_m) ** 2
         fence = self.plan.drone.geofence
         stride = dyn.NX + dyn.NU
         offset = 0 if problem.lifted_initial_state else -dyn.NX
-        for k in range(1, self.N + 1):
-            base = k * stride + offset
-            for axis in range(3):
-                lo, hi = fence.min_world[axis], fence.max_world[axis]
+        for axis in range(3):
+            lo, hi = fence.min_world[axis], fence.max_world[axis]
+            if lo - RELAX_TRIGGER_M <= p0[axis] <= hi + RELAX_TRIGGER_M:
+                continue
+            for k in range(1, self.N + 1):
+                base = k * stride + offset
                 below = reach(p0[axis] - lo, max(0.0, -v0[axis]), k)
                 above = reach(hi - p0[axis], max(0.0, v0[axis]), k)
                 if p0[axis] < lo - RELAX_TRIGGER_M and below < 0.0:
