@@ -15,6 +15,7 @@ import json
 import math
 import os
 import sys
+import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
@@ -76,6 +77,9 @@ class Loop:
     results: list[MpcResult] = field(default_factory=list)
     vehicles: list[VehicleState] = field(default_factory=list)
     shadow: list[MpcResult] = field(default_factory=list)
+    #: Wall time (s) of each ``Controller.step``, solve included, of the driving and the shadow path.
+    step_s: list[float] = field(default_factory=list)
+    shadow_step_s: list[float] = field(default_factory=list)
 
 
 def closed_loop(plan: Plan, ticks: int, vehicle: VehicleState | None = None, solver: str | None = None,
@@ -92,9 +96,13 @@ def closed_loop(plan: Plan, ticks: int, vehicle: VehicleState | None = None, sol
     t = 0.0
     for _ in range(ticks):
         pred = predictions(plan, t)
+        t0 = time.perf_counter()
         res = ctrl.step(t, veh, pred)
+        loop.step_s.append(time.perf_counter() - t0)
         if shadow is not None:
+            t0 = time.perf_counter()
             loop.shadow.append(shadow.step(t, veh, pred))
+            loop.shadow_step_s.append(time.perf_counter() - t0)
         loop.results.append(res)
         loop.vehicles.append(veh)
         if on_tick is not None:
@@ -157,7 +165,7 @@ def three_target_plan(horizon: int = 5, solver: str = 'ipopt', duration_s: float
     )
 
 
-def _stats(results: list[MpcResult]) -> dict[str, float | int]:
+def _stats(results: list[MpcResult], step_s: list[float]) -> dict[str, float | int]:
     ms = np.array([r.solve_time_s for r in results]) * 1e3
     in_solver_ms = np.array([r.solver_time_s for r in results]) * 1e3
     it = np.array([r.iterations for r in results])
@@ -171,6 +179,8 @@ def _stats(results: list[MpcResult]) -> dict[str, float | int]:
         # The times above are what the controller waits; these leave out the hop to a worker process.
         'in_solver_p50_ms': round(float(np.percentile(in_solver_ms, 50)), 3),
         'in_solver_p99_ms': round(float(np.percentile(in_solver_ms, 99)), 3),
+        # The whole Controller.step: parameters, bounds and initial guess, the solve, the checks.
+        'step_p50_ms': round(float(np.percentile(np.array(step_s) * 1e3, 50)), 3),
         'iterations_mean': round(float(it.mean()), 2),
         'iterations_max': int(it.max()),
         'failures': failures,
@@ -190,7 +200,7 @@ def run(ticks: int) -> dict[str, object]:
         for N in (5, 20):
             plan = build(horizon=N, solver='ipopt')
             loop = closed_loop(plan, ticks, solver='ipopt', shadow_solver='fast')
-            ip, fa = _stats(loop.results), _stats(loop.shadow)
+            ip, fa = _stats(loop.results, loop.step_s), _stats(loop.shadow, loop.shadow_step_s)
             fa['rescued_by_ipopt'] = sum(1 for r in loop.shadow if r.solved_by == 'ipopt')
             gaps = [objective_gap(a, b) for a, b in zip(loop.results, loop.shadow, strict=True)]
             rows.append({
