@@ -38,8 +38,8 @@ def _dry_run_configure(p: argparse.ArgumentParser) -> None:
     p.add_argument('--yolo-model', metavar='PATH', help='ONNX model of the yolo detector (YOLOv5/v8 layouts)')
     p.add_argument('--yolo-names', metavar='PATH', help='class names of the yolo model, one per line')
     p.add_argument('--solver', choices=('ipopt', 'fast'),
-                   help="override the script's controller.solver (fast: fatrop, 2-4x faster than Ipopt; a fatrop "
-                        'solve that fails or outlasts 0.1 s is redone by Ipopt)')
+                   help="override the script's controller.solver (fast: fatrop, 1.5-4x faster than Ipopt; a fatrop "
+                        'solve that fails or outlasts 0.1 s, 0.3 s cold, is redone by Ipopt)')
     p.add_argument('--duration', metavar='TIME', help='fly only the first TIME of the shot, e.g. 10s')
     p.add_argument('--no-bag', action='store_true', help='do not record the flight as a ROS 2 bag')
     p.add_argument('--quiet', action='store_true', help='no progress bar')

@@ -101,7 +101,7 @@ class ControllerSettings:
     dt_s: float
     horizon_steps: int
     solver: Literal['ipopt', 'fast'] = 'ipopt'
-    #: Ipopt's CPU limit per tick (s); the fast path gives fatrop at most 0.1 s of it, then Ipopt.
+    #: Ipopt's CPU limit per tick (s); the fast path gives fatrop at most 0.1 s of it (0.3 s cold), then Ipopt.
     max_cpu_time_s: float = 1.0
 
 

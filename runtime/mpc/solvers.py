@@ -84,10 +84,13 @@ class SolveOutput:
 #: Ipopt instead of 12.
 _WARM_IPOPT = {'ipopt.mu_init': 1e-6, 'ipopt.bound_push': 1e-8, 'ipopt.bound_frac': 1e-8}
 _WARM_FATROP = {'mu_init': 1e-7}
-#: Wall-time budget (s) of one fatrop solve on the 'fast' path before Ipopt takes the tick over:
-#: about five times fatrop's p99 at N = 20, above its cold first solve (40–90 ms), a third of a
-#: 0.3 s tick.
+#: Wall-time budget (s) of one warm fatrop solve on the 'fast' path before Ipopt takes the tick
+#: over: about five times fatrop's p99 at N = 20, a third of a 0.3 s tick.
 FATROP_BUDGET_S = 0.1
+#: The same for a cold solve (first tick, after a reset or a fallback): at N = 20 it takes 40–90 ms
+#: (86 ms on the benchmark's first 1-target tick), and on a slow run it passed 0.1 s, so that
+#: Ipopt's cold rescue made that tick 305 ms.
+FATROP_COLD_BUDGET_S = 0.3
 
 
 class SolverPath:
@@ -123,6 +126,7 @@ class SolverPath:
             self._warm = ca.nlpsol('mpc_fatrop_warm', 'fatrop', problem.nlp,
                                    {**opts, 'fatrop': {**fatrop, **_WARM_FATROP}})
             self._worker = SolveWorker(self._solve_here, min(FATROP_BUDGET_S, max_cpu_time_s))
+            self._cold_budget_s = min(FATROP_COLD_BUDGET_S, max_cpu_time_s)
             self._rescue = SolverPath(problem, 'ipopt', max_cpu_time_s)
 
     def prepare(self) -> None:
@@ -136,16 +140,17 @@ class SolverPath:
 
         ``lbw``/``ubw`` fix x_0 (see ``Problem.bounds_with_initial_state``); the bounds may be the
         problem's own or relaxed ones for this tick.  On the 'fast' path a fatrop solve that fails
-        or outlasts :data:`FATROP_BUDGET_S` is redone by Ipopt; the wall time counts both, and the
-        pipe to fatrop's worker process.
+        or outlasts :data:`FATROP_BUDGET_S` (cold: :data:`FATROP_COLD_BUDGET_S`) is redone by Ipopt;
+        the wall time counts both, and the pipe to fatrop's worker process.
         """
         if self._worker is None or self._rescue is None:
             return self._solve_here(w0, params, lbg, lbw, ubw, warm)
+        budget_s = self._worker.timeout_s if warm else self._cold_budget_s
         t0 = time.perf_counter()  # the pipe to the worker counts
         try:
-            out: SolveOutput = self._worker.call(w0, params, lbg, lbw, ubw, warm)
+            out: SolveOutput = self._worker.call(w0, params, lbg, lbw, ubw, warm, timeout_s=budget_s)
         except SolveTimeout as exc:
-            reason, iterations, in_solver = f'fatrop: {exc}', 0, self._worker.timeout_s
+            reason, iterations, in_solver = f'fatrop: {exc}', 0, budget_s
         else:
             if out.status is SolveStatus.SUCCESS:
                 return replace(out, wall_time_s=time.perf_counter() - t0)
@@ -188,4 +193,4 @@ class SolverPath:
         )
 
 
-__all__ = ['FATROP_BUDGET_S', 'SOLVERS', 'SolveOutput', 'SolverPath']
+__all__ = ['FATROP_BUDGET_S', 'FATROP_COLD_BUDGET_S', 'SOLVERS', 'SolveOutput', 'SolverPath']

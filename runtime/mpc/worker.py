@@ -84,12 +84,16 @@ class SolveWorker:
         except OSError:
             pass  # a dead worker is found and replaced by the call
 
-    def call(self, *args: Any) -> Any:
-        """``fn(*args)`` from the worker; raises :class:`SolveTimeout` after ``timeout_s``."""
+    def call(self, *args: Any, timeout_s: float | None = None) -> Any:
+        """``fn(*args)`` from the worker; raises :class:`SolveTimeout` after ``timeout_s``.
+
+        ``timeout_s`` (s) replaces the worker's own limit for this call.
+        """
+        limit_s = self.timeout_s if timeout_s is None else timeout_s
         try:
             self._conn.send(args)
-            if not self._conn.poll(self.timeout_s):
-                msg = f'no answer within {self.timeout_s:g} s; the solver process was restarted'
+            if not self._conn.poll(limit_s):
+                msg = f'no answer within {limit_s:g} s; the solver process was restarted'
                 raise SolveTimeout(msg)
             ok, value = self._conn.recv()
         except (EOFError, OSError):

@@ -11,7 +11,7 @@ import pytest
 from benchmarks.mpc import predictions, start_vehicle
 from runtime.mpc import Controller, SolveStatus
 from runtime.mpc import dynamics as dyn
-from runtime.mpc.solvers import SolveOutput
+from runtime.mpc.solvers import FATROP_COLD_BUDGET_S, SolveOutput
 from runtime.mpc.worker import SolveWorker
 from tests.plans import cowboy_shot_plan
 
@@ -40,15 +40,29 @@ def test_fatrop_answers_the_fast_paths_ticks():
     assert res.status is SolveStatus.SUCCESS and res.solved_by == 'fatrop'
 
 
-def test_a_fatrop_solve_that_never_returns_is_redone_by_ipopt_within_the_tick():
+def test_a_cold_fatrop_solve_that_never_returns_is_redone_by_ipopt_after_the_cold_budget():
     plan, ctrl = _fast_controller_whose_fatrop_runs(_never_returns, timeout_s=0.2)
     reference = Controller(plan, solver='ipopt').step(0.0, start_vehicle(plan), predictions(plan, 0.0))
-    res = ctrl.step(0.0, start_vehicle(plan), predictions(plan, 0.0))
+    res = ctrl.step(0.0, start_vehicle(plan), predictions(plan, 0.0))  # the first tick starts cold
     assert res.status is SolveStatus.SUCCESS and not res.fallback
     assert res.solved_by == 'ipopt'
-    assert 'no answer within 0.2 s' in res.solver_message
+    assert f'no answer within {FATROP_COLD_BUDGET_S:g} s' in res.solver_message
     assert res.objective == pytest.approx(reference.objective, rel=1e-6)
-    assert res.solve_time_s >= 0.2
+    assert res.solve_time_s >= FATROP_COLD_BUDGET_S
+
+
+def test_a_warm_fatrop_solve_that_never_returns_is_redone_by_ipopt_after_the_worker_limit():
+    plan = cowboy_shot_plan()
+    ctrl = Controller(plan, solver='fast')
+    first = ctrl.step(0.0, start_vehicle(plan), predictions(plan, 0.0))
+    assert first.solved_by == 'fatrop'
+    for path in ctrl._paths.values():
+        path._worker.close()
+        path._worker = SolveWorker(_never_returns, 0.2)
+    res = ctrl.step(0.3, first.state_at(1), predictions(plan, 0.3))
+    assert res.status is SolveStatus.SUCCESS and res.solved_by == 'ipopt'
+    assert 'no answer within 0.2 s' in res.solver_message
+    assert 0.2 <= res.solve_time_s < FATROP_COLD_BUDGET_S
 
 
 def test_a_failed_fatrop_solve_is_redone_by_ipopt_and_counts_both_solvers_iterations():
