@@ -8,9 +8,9 @@ that does not answer in time is killed and a fresh one forked, and the call rais
 
 Waking a sleeping process costs time: :meth:`SolveWorker.wake`, sent while the caller still
 builds the call's arguments, has the worker poll for the call for up to :data:`WAKE_SPIN_S`
-instead.  The controller wakes fatrop's worker before it packs a tick's parameters (0.9 ms at 3 targets, N = 20): on
-the benchmark's 3 targets at N = 20 the round trip (everything but the solve) went from 1.26 to
-1.04 ms at the median.
+instead.  The controller wakes fatrop's worker before it packs a tick's parameters: on the
+benchmark's 3 targets at N = 20 that packing takes 0.9 ms, and the round trip (everything but the
+solve) went from 1.26 to 1.04 ms at the median.
 """
 
 from __future__ import annotations
