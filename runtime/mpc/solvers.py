@@ -93,6 +93,35 @@ FATROP_BUDGET_S = 0.1
 FATROP_COLD_BUDGET_S = 0.3
 
 
+class _BufferedNlpsol:
+    """An nlpsol evaluated on NumPy arrays bound once (CasADi's ``Function.buffer``).
+
+    A keyword call converts every argument to a DM and every output back, about 70 ns an entry:
+    at 3 targets and N = 20 that call costs 0.9 ms a tick beyond fatrop's own time, this one
+    0.33 ms.  Only the solution x is written out; the dual warm starts lam_x0, lam_g0 stay 0,
+    as in a keyword call that leaves them out.  The evaluation releases the GIL and takes it
+    back for the solver's log (about 20 times a fatrop solve), so a thread that keeps Python
+    busy meanwhile slows the solve down (fatrop 2.8 → 95 ms next to one spinning thread; a
+    thread that sleeps between its work, as I/O does, costs nothing measurable).
+    """
+
+    def __init__(self, fn: ca.Function) -> None:
+        self._buffer, self._evaluate = fn.buffer()
+        self._args = [np.zeros(fn.nnz_in(i)) for i in range(fn.n_in())]
+        for i, arg in enumerate(self._args):
+            self._buffer.set_arg(i, memoryview(arg))
+        self._x = np.zeros(fn.nnz_out('x'))
+        self._buffer.set_res(fn.index_out('x'), memoryview(self._x))
+        self._slots = [self._args[fn.index_in(name)] for name in ('x0', 'p', 'lbx', 'ubx', 'lbg', 'ubg')]
+
+    def __call__(self, *values: np.ndarray) -> tuple[np.ndarray, dict[str, Any], int]:
+        """(x, stats, return code) of one solve from (x0, p, lbx, ubx, lbg, ubg)."""
+        for slot, value in zip(self._slots, values, strict=True):
+            slot[:] = value
+        self._evaluate()
+        return self._x.copy(), self._buffer.stats(), self._buffer.ret()
+
+
 class SolverPath:
     """The CasADi nlpsols of one problem on one path: a cold-start and a warm-start configuration."""
 
@@ -117,14 +146,14 @@ class SolverPath:
                 'ipopt.acceptable_tol': 1e-4,
                 'ipopt.acceptable_iter': 5,
             }
-            self._cold = ca.nlpsol('mpc_ipopt', 'ipopt', problem.nlp, opts)
-            self._warm = ca.nlpsol('mpc_ipopt_warm', 'ipopt', problem.nlp, {**opts, **_WARM_IPOPT})
+            self._cold = _BufferedNlpsol(ca.nlpsol('mpc_ipopt', 'ipopt', problem.nlp, opts))
+            self._warm = _BufferedNlpsol(ca.nlpsol('mpc_ipopt_warm', 'ipopt', problem.nlp, {**opts, **_WARM_IPOPT}))
         else:
             fatrop = {'print_level': 0, 'max_iter': 200, 'tol': 1e-6}
             opts = {'print_time': False, 'structure_detection': 'auto', 'equality': problem.equality}
-            self._cold = ca.nlpsol('mpc_fatrop', 'fatrop', problem.nlp, {**opts, 'fatrop': fatrop})
-            self._warm = ca.nlpsol('mpc_fatrop_warm', 'fatrop', problem.nlp,
-                                   {**opts, 'fatrop': {**fatrop, **_WARM_FATROP}})
+            self._cold = _BufferedNlpsol(ca.nlpsol('mpc_fatrop', 'fatrop', problem.nlp, {**opts, 'fatrop': fatrop}))
+            self._warm = _BufferedNlpsol(ca.nlpsol('mpc_fatrop_warm', 'fatrop', problem.nlp,
+                                                   {**opts, 'fatrop': {**fatrop, **_WARM_FATROP}}))
             self._worker = SolveWorker(self._solve_here, min(FATROP_BUDGET_S, max_cpu_time_s))
             self._cold_budget_s = min(FATROP_COLD_BUDGET_S, max_cpu_time_s)
             self._rescue = SolverPath(problem, 'ipopt', max_cpu_time_s)
@@ -164,12 +193,12 @@ class SolverPath:
                     warm: bool) -> SolveOutput:
         """One solve in this process."""
         fn = self._warm if warm else self._cold
-        pb = self.problem
         t0 = time.perf_counter()
-        sol = fn(x0=w0, p=params, lbx=lbw, ubx=ubw, lbg=lbg, ubg=pb.ubg)
+        w, stats, code = fn(w0, params, lbw, ubw, lbg, self.problem.ubg)
         wall = time.perf_counter() - t0
-        stats = fn.stats()
-        if self.kind == 'ipopt':
+        if code != 0:
+            message, status = f'{self.kind} evaluation returned error code {code}', SolveStatus.FAILED
+        elif self.kind == 'ipopt':
             message = str(stats.get('return_status', ''))
             status = _IPOPT_STATUS.get(message, SolveStatus.FAILED)
         else:
@@ -183,7 +212,7 @@ class SolverPath:
             else:
                 status = SolveStatus.FAILED
         return SolveOutput(
-            w=np.asarray(sol['x'], float).ravel(),
+            w=w,
             status=status,
             iterations=int(stats.get('iter_count', 0)),
             message=message,
