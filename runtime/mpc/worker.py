@@ -10,7 +10,10 @@ Waking a sleeping process costs time: :meth:`SolveWorker.wake`, sent while the c
 builds the call's arguments, has the worker poll for the call for up to :data:`WAKE_SPIN_S`
 instead.  The controller wakes fatrop's worker before it packs a tick's parameters: on the
 benchmark's 3 targets at N = 20 that packing takes 0.9 ms, and the round trip (everything but the
-solve) went from 1.26 to 1.04 ms at the median.
+solve) went from 1.26 to 1.04 ms at the median.  Waking the caller costs time too: it polls for
+the answer for up to :data:`ANSWER_SPIN_S` (a fatrop solve's p90 is about 10 ms) and only then
+blocks; on alternate ticks of the same run the round trip's median was 0.46 ms polling against
+0.61 ms blocked.  The polling keeps the other core busy meanwhile (this machine has two).
 """
 
 from __future__ import annotations
@@ -31,6 +34,8 @@ class SolveTimeout(RuntimeError):
 #: it blocks again.
 WAKE_SPIN_S = 0.01
 _WAKE = 'wake'
+#: The caller polls for the answer this long (s) before it blocks.
+ANSWER_SPIN_S = 0.02
 
 
 def _serve(fn: Callable[..., Any], conn: Connection) -> None:
@@ -92,7 +97,7 @@ class SolveWorker:
         limit_s = self.timeout_s if timeout_s is None else timeout_s
         try:
             self._conn.send(args)
-            if not self._conn.poll(limit_s):
+            if not self._answered(limit_s):
                 msg = f'no answer within {limit_s:g} s; the solver process was restarted'
                 raise SolveTimeout(msg)
             ok, value = self._conn.recv()
@@ -107,6 +112,15 @@ class SolveWorker:
         if not ok:
             raise value
         return value
+
+    def _answered(self, limit_s: float) -> bool:
+        """Wait for the answer: polling for the first :data:`ANSWER_SPIN_S`, then blocked."""
+        t0 = time.perf_counter()
+        spin_until = t0 + min(ANSWER_SPIN_S, limit_s)
+        while time.perf_counter() < spin_until:
+            if self._conn.poll(0):
+                return True
+        return self._conn.poll(max(0.0, limit_s - (time.perf_counter() - t0)))
 
     def close(self) -> None:
         """Stop the worker process."""

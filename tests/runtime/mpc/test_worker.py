@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from runtime.mpc.worker import SolveTimeout, SolveWorker
+from runtime.mpc.worker import ANSWER_SPIN_S, SolveTimeout, SolveWorker
 
 
 def _slow_square(x: float, sleep_s: float) -> float:
@@ -45,4 +45,14 @@ def test_a_woken_worker_answers_the_call_that_follows_and_one_long_after():
     worker.wake()  # a wake-up no call follows within its spin: the worker blocks again
     time.sleep(0.05)
     assert worker.call(7.0, 0.0) == 49.0
+    worker.close()
+
+
+def test_an_answer_after_the_callers_polling_window_still_arrives_and_a_limit_inside_it_holds():
+    worker = SolveWorker(_slow_square, timeout_s=5.0)
+    assert worker.call(8.0, 3 * ANSWER_SPIN_S) == 64.0  # answered while the caller blocks
+    t0 = time.monotonic()
+    with pytest.raises(SolveTimeout):
+        worker.call(9.0, 60.0, timeout_s=ANSWER_SPIN_S / 2)  # the limit ends inside the polling window
+    assert time.monotonic() - t0 < ANSWER_SPIN_S + 1.0
     worker.close()
