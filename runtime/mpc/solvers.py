@@ -13,8 +13,8 @@ Ipopt converges, and its inertia correction has no limit: fatrop 1.1.8 retries t
 direction with a larger (or, for a rank-deficient Jacobian, the same) regularisation until the
 factorisation succeeds, and never returned on examples/e5_focus_pull.yaml.  The two causes found
 there are removed in ``problem.py`` (a fixed intrinsic's repeated equality rows; the speed row's
-scaling at a 1 mm/s bound), but a C loop cannot be interrupted inside the process (CasADi keeps
-the GIL), so a fatrop solve runs in a forked worker (``runtime.mpc.worker``) with a budget of
+scaling at a 1 mm/s bound), but a C loop cannot be interrupted inside the process (a thread stuck
+in C cannot be stopped), so a fatrop solve runs in a forked worker (``runtime.mpc.worker``) with a budget of
 :data:`FATROP_BUDGET_S`; when it fails or runs out of time, Ipopt solves the same tick from the
 same initial guess.  On the benchmark scenarios (``benchmarks/mpc.py``) 'fast' reaches Ipopt's
 optimum (objective within 3e-4 relative) in 0.29–0.69 of Ipopt's time.
@@ -79,11 +79,14 @@ class SolveOutput:
 #: recorded from benchmarks/mpc.py: mu_init 1e-5 takes 8.2 iterations a tick, 1e-7 takes 2.5 and
 #: 1e-8 3.3, to the same optimum (objective within 5e-4 of Ipopt's at tol 1e-9).  Smaller values
 #: make fatrop fail more often on hard ticks of the examples (E5, before its fixes in problem.py:
-#: 3 failed solves of 96 at 1e-5, 8 at 1e-7), which the Ipopt rescue absorbs.  Capping the warm
+#: 3 failed solves of 96 at 1e-5, 8 at 1e-7), which the Ipopt rescue absorbs.  fatrop's default
+#: bound push (1e-2) moves the warm start away from the bounds it touches: at 1e-8, as for Ipopt,
+#: the same benchmark's 150 ticks took 2.7 iterations a tick instead of 3.6 (p90 6.3 ms against
+#: 8.9 ms in the solver, p50 unchanged at 2 iterations), to the same optimum.  Capping the warm
 #: solve at 50 iterations (instead of 200) would hand 61 of E1's 240 ticks (image perception) to
 #: Ipopt instead of 12.
 _WARM_IPOPT = {'ipopt.mu_init': 1e-6, 'ipopt.bound_push': 1e-8, 'ipopt.bound_frac': 1e-8}
-_WARM_FATROP = {'mu_init': 1e-7}
+_WARM_FATROP = {'mu_init': 1e-7, 'bound_push': 1e-8, 'bound_frac': 1e-8}
 #: Wall-time budget (s) of one warm fatrop solve on the 'fast' path before Ipopt takes the tick
 #: over: about five times fatrop's p99 at N = 20, a third of a 0.3 s tick.
 FATROP_BUDGET_S = 0.1
