@@ -35,6 +35,8 @@ from shotlang.plan import Plan
 FEASIBILITY_TOL = 1e-4
 #: A measured state this far (m) on the wrong side of a collision or geofence bound relaxes it.
 RELAX_TRIGGER_M = 1e-3
+#: Slack (m) of the relaxed terminal geofence rows: covers the smooth maximum in their braking margin.
+FENCE_SLACK_M = 0.01
 #: Boxes closer than this (px) still count as side by side when the occlusion rule is chosen.
 OCCLUSION_TOUCH_PX = 2.0
 
@@ -158,10 +160,11 @@ class Controller:
         """(lbg, lbw, ubw) with the collision and geofence bounds of the first steps made reachable.
 
         A drone measured inside d_min or outside the geofence (a tracking error, a target stepping
-        closer) would make the problem infeasible and the fallback would hold it there.  Each such
-        bound at step k asks only for what is reachable: the current distance, less the approach
-        at the current speed over k steps, plus ½ a_max (kΔT)² won by accelerating straight away
-        from it, never more than the bound itself.
+        closer), or too fast towards a face of the geofence to stop before it, would make the
+        problem infeasible and the fallback would hold it there.  Each such bound at step k asks
+        only for what is reachable: the current distance, less the approach at the current speed
+        over k steps, plus ½ a_max (kΔT)² won by accelerating straight away from it, never more
+        than the bound itself.
         """
         lbg = problem.lbg.copy()
         lbw, ubw = problem.bounds_with_initial_state(x_init)
@@ -192,21 +195,26 @@ class Controller:
             allowed = reach(d0, closing, row.step)
             if allowed < row.radius_m:
                 lbg[row.row] = (max(0.1 * row.radius_m, allowed) / row.radius_m) ** 2
-        fence = self.plan.drone.geofence
+        # The geofence: where braking at once cannot keep the drone inside a face, the face bounds
+        # each step k at what that braking reaches, and the terminal room-to-stop row (FenceRow) at
+        # what it leaves at step N: the stopping point, less one step at the speed still left.
         stride = dyn.NX + dyn.NU
         offset = 0 if problem.lifted_initial_state else -dyn.NX
-        for axis in range(3):
-            lo, hi = fence.min_world[axis], fence.max_world[axis]
-            if lo - RELAX_TRIGGER_M <= p0[axis] <= hi + RELAX_TRIGGER_M:
+        for row in problem.fence_rows:
+            room = row.sign * (p0[row.axis] - row.bound_m)  # m, < 0 outside
+            closing = max(0.0, -row.sign * float(v0[row.axis]))
+            best = room - closing * closing / (2.0 * a_max) - self.dt * max(0.0, closing - a_max * self.N * self.dt)
+            if best >= FENCE_SLACK_M:
                 continue
+            lbg[row.row] = best - FENCE_SLACK_M
             for k in range(1, self.N + 1):
-                base = k * stride + offset
-                below = reach(p0[axis] - lo, max(0.0, -v0[axis]), k)
-                above = reach(hi - p0[axis], max(0.0, v0[axis]), k)
-                if p0[axis] < lo - RELAX_TRIGGER_M and below < 0.0:
-                    lbw[base + axis] = lo + below
-                if p0[axis] > hi + RELAX_TRIGGER_M and above < 0.0:
-                    ubw[base + axis] = hi - above
+                allowed = reach(room, closing, k)
+                if allowed < 0.0:
+                    i = k * stride + offset + row.axis
+                    if row.sign > 0:
+                        lbw[i] = row.bound_m + allowed
+                    else:
+                        ubw[i] = row.bound_m - allowed
         return lbg, lbw, ubw
 
     def _accept(self, problem: Problem, out: SolveOutput, params: np.ndarray, x_init: np.ndarray,

@@ -48,14 +48,16 @@ d_min + radius from every obstacle axis (always, for every target and obstacle: 
 safety bound of C), and at step N that distance plus the braking distance from the closing
 speed s (relative velocity towards the object), ΔT·s + s²/(2 a_max), so that the drone can
 still stop after the horizon (without it a short horizon steers into a
-constraint it can no longer satisfy one tick later); occlusion
+constraint it can no longer satisfy one tick later); the same at the geofence: at step N, every
+finite face leaves room for the braking distance of the velocity towards it (the state bounds
+alone let a plan end at the floor still descending); occlusion
 (eq. occ): for a pair (i, j) whose boxes at k_0 overlap vertically with i fully left of j, box
 i's right edge stays left of box j's left edge, a linear inequality in pixels (normalised by
 the image width) switched on per step by a parameter (the controller chooses the rule, see
 ``controller.py``).  Bounds and path constraints apply from step 1 on; the controller relaxes
 the geofence and collision bounds of the first steps to what is reachable when the measured
-state is (or is about to be) on the wrong side of them, so a tracking error never makes the
-problem infeasible.
+state is (or is about to be) on the wrong side of them, or too fast towards a face of the
+geofence to stop before it, so a tracking error never makes the problem infeasible.
 """
 
 from __future__ import annotations
@@ -164,6 +166,20 @@ class CollisionRow:
 
 
 @dataclass(frozen=True)
+class FenceRow:
+    """One terminal geofence row of g: room to stop inside one face of the geofence at step N (m) ≥ 0.
+
+    The row is ``sign · (p_N[axis] − bound_m)`` less the braking distance of the velocity towards
+    the face (see :func:`_braking_margin`): ``sign`` is +1 for a floor (min) face, −1 for a max face.
+    """
+
+    row: int
+    axis: int
+    sign: float
+    bound_m: float
+
+
+@dataclass(frozen=True)
 class StepParams:
     """Index layout of one step's parameter block."""
 
@@ -195,6 +211,8 @@ class Problem:
     constraints: ca.Function
     #: The collision rows of g (their lower bound is relaxed when the drone is already too close).
     collision_rows: tuple[CollisionRow, ...]
+    #: The terminal geofence rows of g (relaxed when the drone cannot stop inside any more).
+    fence_rows: tuple[FenceRow, ...]
     #: objective(w, p) -> the objective in paper units (without OBJECTIVE_SCALE).
     objective: ca.Function
     #: report(w, p) -> (costs, objective, g) in one evaluation, for the controller's checks.
@@ -370,6 +388,7 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
     equality: list[bool] = []
 
     collision_rows: list[CollisionRow] = []
+    fence_rows: list[FenceRow] = []
 
     def add(expr: Any, lo: Any, hi: Any, eq: bool) -> None:
         """Append constraint rows lo ≤ expr ≤ hi."""
@@ -450,6 +469,17 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
                     row = (c_ij * (boxes[j][0] - boxes[i][1]) + c_ji * (boxes[i][0] - boxes[j][1])) \
                         / cam.image_width_px + (1.0 - c_ij - c_ji)
                     add(row, 0.0, np.inf, False)
+            if k == N:
+                # The drone at step N can still stop inside the geofence (its state bounds hold only
+                # up to step N: without this a short horizon dives into the floor, e.g.
+                # examples/two_people_crossing.yaml, where the next tick cannot brake in time).
+                for axis in range(3):
+                    for sign, bound in ((1.0, lbx[axis]), (-1.0, ubx[axis])):
+                        if np.isfinite(bound):
+                            inward = ca.DM(np.eye(3)[axis] * sign)
+                            room = sign * (p[axis] - bound) - _braking_margin(v, inward, dt, drone)
+                            fence_rows.append(FenceRow(len(equality), axis, sign, float(bound)))
+                            add(room, 0.0, np.inf, False)
 
     w_parts, lbw_parts, ubw_parts = [], [], []
     inf = np.full(dyn.NX, np.inf)
@@ -485,6 +515,7 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
         costs=costs,
         constraints=constraints,
         collision_rows=tuple(collision_rows),
+        fence_rows=tuple(fence_rows),
         objective=objective_fn,
         report=report,
         horizon_steps=N,
@@ -515,7 +546,7 @@ def pack(X: np.ndarray, U: np.ndarray) -> np.ndarray:
     return np.concatenate(parts)
 
 
-__all__ = ['CollisionRow', 'FOCAL_UNIT_M', 'INPUT_WEIGHT', 'LEVEL_TOL', 'LEVEL_WEIGHT', 'OBJECTIVE_SCALE',
+__all__ = ['CollisionRow', 'FOCAL_UNIT_M', 'FenceRow', 'INPUT_WEIGHT', 'LEVEL_TOL', 'LEVEL_WEIGHT', 'OBJECTIVE_SCALE',
            'Occluder', 'Problem', 'StepParams',
            'bounds', 'build_problem', 'input_scale', 'occluders', 'occlusion_pairs', 'pack', 'unpack',
            'viewpoint_rotation_tc']

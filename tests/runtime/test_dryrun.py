@@ -154,3 +154,17 @@ def test_e5_held_still_by_a_1_mm_s_speed_bound_is_flown_by_fatrop(tmp_path):
     # finished went to Ipopt after the 0.1 s budget.
     assert solver['solved_by'].get('fatrop', 0) >= 92
     assert solver['fallbacks'] == 0
+
+
+def test_two_people_crossing_seen_from_images_never_dives_under_the_geofence_floor(tmp_path):
+    from shotlang.compile import compile as compile_script
+    from shotlang.load import load
+
+    plan = compile_script(load(ROOT / 'examples' / 'two_people_crossing.yaml'), check=False)
+    res = dry_run(plan, tmp_path, video=False, record_bag=False, progress=False, perception='images')
+    # Framing alice at the image centre pulls the drone down towards her.  Without the terminal
+    # room-to-stop rows the plan dove to 0.46 m, under the 0.5 m floor, and 5 of the 40 ticks
+    # found no feasible plan (fallbacks); measured now: lowest 0.70 m, no fallback.
+    z = np.array([tick.vehicle.p_world[2] for tick in res.flight])
+    assert z.min() >= plan.drone.geofence.min_world[2]
+    assert res.summary['total']['solver']['fallbacks'] == 0

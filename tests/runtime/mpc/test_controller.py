@@ -50,6 +50,16 @@ def test_drone_measured_under_the_geofence_floor_climbs_back_instead_of_failing(
     assert res.p_world[-1, 2] > 0.5
 
 
+def test_drone_diving_too_fast_to_stop_above_the_floor_brakes_instead_of_failing():
+    # 1.13 m/s down at 1.09 m: braking at 1 m/s² stops at 0.45 m, under the 0.5 m floor.
+    plan = cowboy_shot_plan()
+    veh = replace(start_vehicle(plan), p_world=np.array([3.0, -12.0, 1.09]), v_world=np.array([0.0, 0.0, -1.13]))
+    res = Controller(plan).step(0.0, veh, predictions(plan, 0.0))
+    assert res.status is SolveStatus.SUCCESS and not res.fallback
+    assert res.p_world[:, 2].min() >= 1.09 - 1.13**2 / 2.0 - 1e-3
+    assert res.v_world[-1, 2] > -1e-3  # stopped or climbing at the end of the horizon
+
+
 def test_drone_found_inside_d_min_is_steered_out_instead_of_failing():
     plan = cowboy_shot_plan()
     veh = replace(start_vehicle(plan), p_world=np.array([0.0, -1.2, 0.9]))  # 1.2 m from the actor, d_min 2 m

@@ -121,3 +121,25 @@ def test_frame_term_on_an_unknown_point_is_an_error():
     bad = replace(seg, frame=(replace(seg.frame[0], point='elbow'),))
     with pytest.raises(MpcError, match="'elbow'"):
         Controller(replace(base, segments=(bad,)))
+
+
+def _terminal_fence_rows(p_N_world, v_N_world):
+    """Values of the terminal geofence rows of cowboy_shot_plan for a last step at (p_N, v_N)."""
+    plan = cowboy_shot_plan()
+    pb = build_problem(plan, (0,))
+    N = plan.controller.horizon_steps
+    X = np.tile(dyn.pack_state([0.0, -12.0, 2.0], [0.0, 0.0, 0.0], np.eye(3), 0.035, 10.0, 4.0), (N + 1, 1))
+    X[N, dyn.P], X[N, dyn.V] = p_N_world, v_N_world
+    g = np.asarray(pb.constraints(pb.pack_w(X, np.zeros((N, dyn.NU))), np.zeros(pb.nlp['p'].numel()))).ravel()
+    return {(row.axis, row.sign): g[row.row] for row in pb.fence_rows}
+
+
+def test_the_last_step_keeps_room_to_brake_before_each_face_of_the_geofence():
+    # Geofence z ≥ 0.5 m, a_max 1 m/s², ΔT 0.3 s: at 1.5 m/s down the braking margin is
+    # ΔT·1.5 + 1.5²/2 = 1.575 m.
+    rows = _terminal_fence_rows([0.0, -12.0, 2.0], [0.0, 0.0, -1.5])
+    assert len(rows) == 6
+    assert rows[(2, 1.0)] == pytest.approx(1.5 - 1.575, abs=1e-3)
+    assert rows[(2, -1.0)] == pytest.approx(40.0 - 2.0, abs=1e-3)  # climbing away from the ceiling is free
+    hover = _terminal_fence_rows([0.0, -12.0, 0.6], [0.0, 0.0, 0.0])
+    assert hover[(2, 1.0)] == pytest.approx(0.1, abs=2e-3)

@@ -95,7 +95,10 @@ def test_relaxed_bounds_keep_the_structure_fatrops_solver_was_built_for(p_world)
     target_p, _ = ctrl._target_params(predictions(plan, 0.0))
     lbg, lbw, ubw = ctrl._relaxed_bounds(problem, x_init, target_p)
     lbw0, ubw0 = problem.bounds_with_initial_state(x_init)
-    assert (p_world[2] < 0.5) == np.any(lbw != lbw0) and (p_world[1] > -2.0) == np.any(lbg != problem.lbg)
+    collision = [row.row for row in problem.collision_rows]
+    fence = [row.row for row in problem.fence_rows]
+    assert (p_world[2] < 0.5) == np.any(lbw != lbw0) == np.any(lbg[fence] != problem.lbg[fence])
+    assert (p_world[1] > -2.0) == np.any(lbg[collision] != problem.lbg[collision])
     for relaxed, built in zip(_structure(lbw, ubw, lbg, problem.ubg),
                               _structure(lbw0, ubw0, problem.lbg, problem.ubg), strict=True):
         np.testing.assert_array_equal(relaxed, built)
