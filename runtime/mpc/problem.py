@@ -50,7 +50,8 @@ speed s (relative velocity towards the object), ΔT·s + s²/(2 a_max), so that 
 still stop after the horizon (without it a short horizon steers into a
 constraint it can no longer satisfy one tick later); the same at the geofence: at step N, every
 finite face leaves room for the braking distance of the velocity towards it (the state bounds
-alone let a plan end at the floor still descending); occlusion
+alone let a plan end at the floor still descending), unless that distance at full speed is
+below :data:`FENCE_ROWS_MIN_BRAKING_M`; occlusion
 (eq. occ): for a pair (i, j) whose boxes at k_0 overlap vertically with i fully left of j, box
 i's right edge stays left of box j's left edge, a linear inequality in pixels (normalised by
 the image width) switched on per step by a parameter (the controller chooses the rule, see
@@ -94,6 +95,12 @@ _DIST_EPS2 = 1e-6
 #: image perception; at 1 cm/s on none, and fatrop answers 94 of the 96 (at 10 cm/s 87, at 1 m/s
 #: 90).  Applied to every v_max, 1 cm/s cost the 1-target benchmark at N = 20 one iteration a tick.
 SPEED_SCALE_MIN_M_S = 0.01
+#: The terminal geofence rows (room to stop at step N) are left out when the braking distance at
+#: full speed, ΔT·v_max + v_max²/(2 a_max), is below this (m): the state bounds alone then keep
+#: the drone within it of the geofence.  At E5's 1 mm/s (0.3 mm) the rows only added curvature
+#: (their smooth maximum is sharpest at zero speed): fatrop handed 4 of E5's 96 ticks (images)
+#: to Ipopt with them, none without.
+FENCE_ROWS_MIN_BRAKING_M = 0.01
 #: Keep x_0 among the decision variables (fixed through its bounds) rather than as a parameter.
 LIFT_INITIAL_STATE = True
 
@@ -469,7 +476,7 @@ def build_problem(plan: Plan, segment_indices: Sequence[int]) -> Problem:
                     row = (c_ij * (boxes[j][0] - boxes[i][1]) + c_ji * (boxes[i][0] - boxes[j][1])) \
                         / cam.image_width_px + (1.0 - c_ij - c_ji)
                     add(row, 0.0, np.inf, False)
-            if k == N:
+            if k == N and dt * vmax + vmax**2 / (2.0 * drone.acceleration_max_m_s2) >= FENCE_ROWS_MIN_BRAKING_M:
                 # The drone at step N can still stop inside the geofence (its state bounds hold only
                 # up to step N: without this a short horizon dives into the floor, e.g.
                 # examples/two_people_crossing.yaml, where the next tick cannot brake in time).
@@ -546,7 +553,7 @@ def pack(X: np.ndarray, U: np.ndarray) -> np.ndarray:
     return np.concatenate(parts)
 
 
-__all__ = ['CollisionRow', 'FOCAL_UNIT_M', 'FenceRow', 'INPUT_WEIGHT', 'LEVEL_TOL', 'LEVEL_WEIGHT', 'OBJECTIVE_SCALE',
+__all__ = ['CollisionRow', 'FENCE_ROWS_MIN_BRAKING_M', 'FOCAL_UNIT_M', 'FenceRow', 'INPUT_WEIGHT', 'LEVEL_TOL', 'LEVEL_WEIGHT', 'OBJECTIVE_SCALE',
            'Occluder', 'Problem', 'StepParams',
            'bounds', 'build_problem', 'input_scale', 'occluders', 'occlusion_pairs', 'pack', 'unpack',
            'viewpoint_rotation_tc']

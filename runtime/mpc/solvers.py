@@ -79,14 +79,15 @@ class SolveOutput:
 #: recorded from benchmarks/mpc.py: mu_init 1e-5 takes 8.2 iterations a tick, 1e-7 takes 2.5 and
 #: 1e-8 3.3, to the same optimum (objective within 5e-4 of Ipopt's at tol 1e-9).  Smaller values
 #: make fatrop fail more often on hard ticks of the examples (E5, before its fixes in problem.py:
-#: 3 failed solves of 96 at 1e-5, 8 at 1e-7), which the Ipopt rescue absorbs.  fatrop's default
-#: bound push (1e-2) moves the warm start away from the bounds it touches: at 1e-8, as for Ipopt,
-#: the same benchmark's 150 ticks took 2.7 iterations a tick instead of 3.6 (p90 6.3 ms against
-#: 8.9 ms in the solver, p50 unchanged at 2 iterations), to the same optimum.  Capping the warm
+#: 3 failed solves of 96 at 1e-5, 8 at 1e-7), which the Ipopt rescue absorbs.  fatrop keeps its
+#: default bound push (1e-2), which moves the warm start away from the bounds it touches: at 1e-8,
+#: as for Ipopt, the benchmark's 3 targets at N = 20 took 2.6 iterations a tick instead of 3.1
+#: (p50 unchanged at 2), but E4 with its active collision bound took 51 instead of 19 (truth;
+#: images 72 against 52) and E6 58 instead of 51; 1e-4 and 1e-6 fall in between.  Capping the warm
 #: solve at 50 iterations (instead of 200) would hand 61 of E1's 240 ticks (image perception) to
 #: Ipopt instead of 12.
 _WARM_IPOPT = {'ipopt.mu_init': 1e-6, 'ipopt.bound_push': 1e-8, 'ipopt.bound_frac': 1e-8}
-_WARM_FATROP = {'mu_init': 1e-7, 'bound_push': 1e-8, 'bound_frac': 1e-8}
+_WARM_FATROP = {'mu_init': 1e-7}
 #: Wall-time budget (s) of one warm fatrop solve on the 'fast' path before Ipopt takes the tick
 #: over: about five times fatrop's p99 at N = 20, a third of a 0.3 s tick.
 FATROP_BUDGET_S = 0.1

@@ -143,3 +143,11 @@ def test_the_last_step_keeps_room_to_brake_before_each_face_of_the_geofence():
     assert rows[(2, -1.0)] == pytest.approx(40.0 - 2.0, abs=1e-3)  # climbing away from the ceiling is free
     hover = _terminal_fence_rows([0.0, -12.0, 0.6], [0.0, 0.0, 0.0])
     assert hover[(2, 1.0)] == pytest.approx(0.1, abs=2e-3)
+
+
+def test_a_drone_that_brakes_within_a_centimetre_gets_no_terminal_geofence_rows():
+    # E5 holds the drone at 1 mm/s: braking at full speed takes ΔT·v + v²/(2 a) = 0.3 mm.
+    plan = cowboy_shot_plan()
+    slow = replace(plan, drone=replace(plan.drone, velocity_max_m_s=0.001))
+    assert len(build_problem(plan, (0,)).fence_rows) == 6
+    assert build_problem(slow, (0,)).fence_rows == ()
