@@ -553,7 +553,7 @@ def pack(X: np.ndarray, U: np.ndarray) -> np.ndarray:
     return np.concatenate(parts)
 
 
-__all__ = ['CollisionRow', 'FENCE_ROWS_MIN_BRAKING_M', 'FOCAL_UNIT_M', 'FenceRow', 'INPUT_WEIGHT', 'LEVEL_TOL', 'LEVEL_WEIGHT', 'OBJECTIVE_SCALE',
-           'Occluder', 'Problem', 'StepParams',
+__all__ = ['CollisionRow', 'FENCE_ROWS_MIN_BRAKING_M', 'FOCAL_UNIT_M', 'FenceRow', 'INPUT_WEIGHT', 'LEVEL_TOL',
+           'LEVEL_WEIGHT', 'OBJECTIVE_SCALE', 'Occluder', 'Problem', 'StepParams',
            'bounds', 'build_problem', 'input_scale', 'occluders', 'occlusion_pairs', 'pack', 'unpack',
            'viewpoint_rotation_tc']

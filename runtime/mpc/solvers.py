@@ -14,9 +14,9 @@ direction with a larger (or, for a rank-deficient Jacobian, the same) regularisa
 factorisation succeeds, and never returned on examples/e5_focus_pull.yaml.  The two causes found
 there are removed in ``problem.py`` (a fixed intrinsic's repeated equality rows; the speed row's
 scaling at a 1 mm/s bound), but a C loop cannot be interrupted inside the process (a thread stuck
-in C cannot be stopped), so a fatrop solve runs in a forked worker (``runtime.mpc.worker``) with a budget of
-:data:`FATROP_BUDGET_S`; when it fails or runs out of time, Ipopt solves the same tick from the
-same initial guess.  On the benchmark scenarios (``benchmarks/mpc.py``) 'fast' reaches Ipopt's
+in C cannot be stopped), so a fatrop solve runs in a forked worker (``runtime.mpc.worker``) with a
+budget of :data:`FATROP_BUDGET_S`; when it fails or runs out of time, Ipopt solves the same tick
+from the same initial guess.  On the benchmark scenarios (``benchmarks/mpc.py``) 'fast' reaches Ipopt's
 optimum (objective within 3e-4 relative) in 0.29–0.69 of Ipopt's time.
 
 CasADi 3.8.2 keeps fatrop's solver from call to call and rebuilds it when a stage's count of fixed
@@ -103,10 +103,10 @@ class _BufferedNlpsol:
     A keyword call converts every argument to a DM and every output back, about 70 ns an entry:
     at 3 targets and N = 20 that call costs 0.9 ms a tick beyond fatrop's own time, this one
     0.33 ms.  Only the solution x is written out; the dual warm starts lam_x0, lam_g0 stay 0,
-    as in a keyword call that leaves them out.  The evaluation releases the GIL and takes it
-    back for the solver's log (about 20 times a fatrop solve), so a thread that keeps Python
-    busy meanwhile slows the solve down (fatrop 2.8 → 95 ms next to one spinning thread; a
-    thread that sleeps between its work, as I/O does, costs nothing measurable).
+    as in a keyword call that leaves them out.  The evaluation releases the GIL but takes it back from time to time, so a thread
+    that keeps Python busy meanwhile slows the solve down (a fatrop solve went from 2.8 to 95 ms
+    next to one spinning thread; a thread that sleeps between its work, as I/O does, cost
+    nothing measurable).  The runtime starts no such thread, and fatrop runs in its worker.
     """
 
     def __init__(self, fn: ca.Function) -> None:
@@ -118,12 +118,12 @@ class _BufferedNlpsol:
         self._buffer.set_res(fn.index_out('x'), memoryview(self._x))
         self._slots = [self._args[fn.index_in(name)] for name in ('x0', 'p', 'lbx', 'ubx', 'lbg', 'ubg')]
 
-    def __call__(self, *values: np.ndarray) -> tuple[np.ndarray, dict[str, Any], int]:
-        """(x, stats, return code) of one solve from (x0, p, lbx, ubx, lbg, ubg)."""
+    def __call__(self, *values: np.ndarray) -> tuple[np.ndarray, dict[str, Any]]:
+        """(x, stats) of one solve from (x0, p, lbx, ubx, lbg, ubg)."""
         for slot, value in zip(self._slots, values, strict=True):
             slot[:] = value
         self._evaluate()
-        return self._x.copy(), self._buffer.stats(), self._buffer.ret()
+        return self._x.copy(), self._buffer.stats()
 
 
 class SolverPath:
@@ -151,7 +151,8 @@ class SolverPath:
                 'ipopt.acceptable_iter': 5,
             }
             self._cold = _BufferedNlpsol(ca.nlpsol('mpc_ipopt', 'ipopt', problem.nlp, opts))
-            self._warm = _BufferedNlpsol(ca.nlpsol('mpc_ipopt_warm', 'ipopt', problem.nlp, {**opts, **_WARM_IPOPT}))
+            self._warm = _BufferedNlpsol(ca.nlpsol('mpc_ipopt_warm', 'ipopt', problem.nlp,
+                                                   {**opts, **_WARM_IPOPT}))
         else:
             fatrop = {'print_level': 0, 'max_iter': 200, 'tol': 1e-6}
             opts = {'print_time': False, 'structure_detection': 'auto', 'equality': problem.equality}
@@ -198,11 +199,9 @@ class SolverPath:
         """One solve in this process."""
         fn = self._warm if warm else self._cold
         t0 = time.perf_counter()
-        w, stats, code = fn(w0, params, lbw, ubw, lbg, self.problem.ubg)
+        w, stats = fn(w0, params, lbw, ubw, lbg, self.problem.ubg)
         wall = time.perf_counter() - t0
-        if code != 0:
-            message, status = f'{self.kind} evaluation returned error code {code}', SolveStatus.FAILED
-        elif self.kind == 'ipopt':
+        if self.kind == 'ipopt':
             message = str(stats.get('return_status', ''))
             status = _IPOPT_STATUS.get(message, SolveStatus.FAILED)
         else:

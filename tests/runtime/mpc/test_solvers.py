@@ -5,13 +5,14 @@ from __future__ import annotations
 import time
 from dataclasses import replace
 
+import casadi as ca
 import numpy as np
 import pytest
 
 from benchmarks.mpc import predictions, start_vehicle
 from runtime.mpc import Controller, SolveStatus
 from runtime.mpc import dynamics as dyn
-from runtime.mpc.solvers import FATROP_COLD_BUDGET_S, SolveOutput
+from runtime.mpc.solvers import FATROP_COLD_BUDGET_S, SolveOutput, _BufferedNlpsol
 from runtime.mpc.worker import SolveWorker
 from tests.plans import cowboy_shot_plan
 
@@ -102,3 +103,22 @@ def test_relaxed_bounds_keep_the_structure_fatrops_solver_was_built_for(p_world)
     for relaxed, built in zip(_structure(lbw, ubw, lbg, problem.ubg),
                               _structure(lbw0, ubw0, problem.lbg, problem.ubg), strict=True):
         np.testing.assert_array_equal(relaxed, built)
+
+
+def _tiny_nlpsol():
+    x = ca.SX.sym('x', 2)
+    p = ca.SX.sym('p')
+    nlp = {'x': x, 'p': p, 'f': ca.sumsqr(x - p), 'g': x[0] + x[1]}
+    return ca.nlpsol('tiny', 'ipopt', nlp, {'print_time': False, 'ipopt.print_level': 0, 'ipopt.sb': 'yes'})
+
+
+def test_a_buffered_solve_returns_the_keyword_calls_solution_and_stats():
+    fn = _tiny_nlpsol()
+    args = (np.array([0.0, 0.0]), np.array([2.0]), np.full(2, -np.inf), np.full(2, np.inf), np.array([1.0]),
+            np.array([1.0]))
+    x, stats = _BufferedNlpsol(fn)(*args)
+    reference = fn(x0=args[0], p=args[1], lbx=args[2], ubx=args[3], lbg=args[4], ubg=args[5])
+    assert stats['return_status'] == 'Solve_Succeeded'
+    np.testing.assert_allclose(x, np.asarray(reference['x']).ravel(), atol=1e-12)
+    np.testing.assert_allclose(x, [0.5, 0.5], atol=1e-6)
+
