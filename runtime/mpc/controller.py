@@ -33,9 +33,11 @@ from shotlang.plan import Plan
 
 #: Largest constraint violation accepted in a returned solution (scaled constraint units).
 FEASIBILITY_TOL = 1e-4
-#: A measured state this far (m) on the wrong side of a collision or geofence bound relaxes it.
+#: A measured state this far (m) on the wrong side of a collision bound relaxes it.
 RELAX_TRIGGER_M = 1e-3
-#: Slack (m) of the relaxed terminal geofence rows: covers the smooth maximum in their braking margin.
+#: Slack (m) of a relaxed geofence bound, beyond what braking at once reaches: a bound met only by
+#: full braking leaves the solver a feasible set of one point (Ipopt ran out of iterations there), and
+#: the terminal rows' smooth maximum adds up to 2 mm to their braking margin.
 FENCE_SLACK_M = 0.01
 #: Boxes closer than this (px) still count as side by side when the occlusion rule is chosen.
 OCCLUSION_TOUCH_PX = 2.0
@@ -163,17 +165,24 @@ class Controller:
         closer), or too fast towards a face of the geofence to stop before it, would make the
         problem infeasible and the fallback would hold it there.  Each such bound at step k asks
         only for what is reachable: the current distance, less the approach at the current speed
-        over k steps, plus ½ a_max (kΔT)² won by accelerating straight away from it, never more
-        than the bound itself.
+        over k steps, plus ½ a_max (kΔT)² won by accelerating straight away from it (until v_max),
+        never more than the bound itself.
         """
         lbg = problem.lbg.copy()
         lbw, ubw = problem.bounds_with_initial_state(x_init)
         p0, v0 = x_init[dyn.P], x_init[dyn.V]
         a_max = self.plan.drone.acceleration_max_m_s2
 
+        v_max = self.plan.drone.velocity_max_m_s
+
         def reach(distance: float, closing: float, k: int) -> float:
-            # Full acceleration away from the bound for k steps (exact for the ZOH model).
-            return distance - k * self.dt * closing + 0.5 * a_max * (k * self.dt) ** 2
+            # Full acceleration away from the bound for k steps (exact for the ZOH model), until
+            # the speed away from it reaches v_max.
+            t = k * self.dt
+            t_cap = (closing + v_max) / a_max
+            if t <= t_cap:
+                return distance - t * closing + 0.5 * a_max * t * t
+            return distance - t_cap * closing + 0.5 * a_max * t_cap * t_cap + v_max * (t - t_cap)
 
         # (distance, closing speed) now, per target or obstacle: the same for each of its rows.
         approach: dict[tuple[int | None, int | None], tuple[float, float]] = {}
@@ -198,23 +207,32 @@ class Controller:
         # The geofence: where braking at once cannot keep the drone inside a face, the face bounds
         # each step k at what that braking reaches, and the terminal room-to-stop row (FenceRow) at
         # what it leaves at step N: the stopping point, less one step at the speed still left.
+        fence = self.plan.drone.geofence
         stride = dyn.NX + dyn.NU
         offset = 0 if problem.lifted_initial_state else -dyn.NX
+
+        def towards(axis: int, sign: float, bound: float) -> tuple[float, float]:
+            # (room to the face (m, < 0 outside), speed towards it (m/s)); sign +1: a min face.
+            return sign * (p0[axis] - bound), max(0.0, -sign * float(v0[axis]))
+
+        for axis in range(3):
+            for sign, bound in ((1.0, fence.min_world[axis]), (-1.0, fence.max_world[axis])):
+                room, closing = towards(axis, sign, bound)
+                if room - closing * closing / (2.0 * a_max) >= 0.0:
+                    continue
+                for k in range(1, self.N + 1):
+                    allowed = reach(room, closing, k) - FENCE_SLACK_M
+                    if allowed < 0.0:
+                        i = k * stride + offset + axis
+                        if sign > 0:
+                            lbw[i] = bound + allowed
+                        else:
+                            ubw[i] = bound - allowed
         for row in problem.fence_rows:
-            room = row.sign * (p0[row.axis] - row.bound_m)  # m, < 0 outside
-            closing = max(0.0, -row.sign * float(v0[row.axis]))
+            room, closing = towards(row.axis, row.sign, row.bound_m)
             best = room - closing * closing / (2.0 * a_max) - self.dt * max(0.0, closing - a_max * self.N * self.dt)
-            if best >= FENCE_SLACK_M:
-                continue
-            lbg[row.row] = best - FENCE_SLACK_M
-            for k in range(1, self.N + 1):
-                allowed = reach(room, closing, k)
-                if allowed < 0.0:
-                    i = k * stride + offset + row.axis
-                    if row.sign > 0:
-                        lbw[i] = row.bound_m + allowed
-                    else:
-                        ubw[i] = row.bound_m - allowed
+            if best < FENCE_SLACK_M:
+                lbg[row.row] = best - FENCE_SLACK_M
         return lbg, lbw, ubw
 
     def _accept(self, problem: Problem, out: SolveOutput, params: np.ndarray, x_init: np.ndarray,

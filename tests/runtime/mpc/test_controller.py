@@ -50,6 +50,18 @@ def test_drone_measured_under_the_geofence_floor_climbs_back_instead_of_failing(
     assert res.p_world[-1, 2] > 0.5
 
 
+def test_a_slow_drone_measured_under_the_geofence_floor_is_asked_only_for_what_it_can_climb():
+    # At 2 cm/s (braking takes 6 mm: no terminal geofence rows) the drone climbs at most 6 mm a
+    # step, so 1 cm under the floor it cannot be back above it at step 1.
+    plan = cowboy_shot_plan()
+    plan = replace(plan, drone=replace(plan.drone, velocity_max_m_s=0.02))
+    veh = replace(start_vehicle(plan), p_world=np.array([3.0, -12.0, 0.49]))
+    res = Controller(plan).step(0.0, veh, predictions(plan, 0.0))
+    assert res.status is SolveStatus.SUCCESS and not res.fallback
+    assert np.all(np.diff(res.p_world[:, 2]) > 0.0)
+    assert res.p_world[-1, 2] >= 0.5
+
+
 def test_drone_diving_too_fast_to_stop_above_the_floor_brakes_instead_of_failing():
     # 1.13 m/s down at 1.09 m: braking at 1 m/s² stops at 0.45 m, under the 0.5 m floor.
     plan = cowboy_shot_plan()
