@@ -102,7 +102,9 @@ SPEED_SCALE_MIN_M_S = 0.01
 #: to Ipopt with them, none without.
 FENCE_ROWS_MIN_BRAKING_M = 0.01
 #: Keep x_0 among the decision variables (fixed through its bounds) rather than as a parameter.
-LIFT_INITIAL_STATE = True
+#: As a parameter it saves 18 variables and fatrop 18 equality rows at stage 0: 0.1–0.3 ms of a
+#: 5 ms tick at 3 targets, N = 20 (alternate-tick A/B), same iterations and optimum.
+LIFT_INITIAL_STATE = False
 
 
 def viewpoint_rotation_tc(azimuth_rad: Any, elevation_rad: Any, lib: Any = np) -> Any:

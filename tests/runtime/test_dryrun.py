@@ -149,9 +149,8 @@ def test_e5_held_still_by_a_1_mm_s_speed_bound_is_flown_by_fatrop(tmp_path):
     plan = compile_script(load(ROOT / 'examples' / 'e5_focus_pull.yaml'), check=False)
     res = dry_run(plan, tmp_path, video=False, record_bag=False, progress=False, perception='images', solver='fast')
     solver = res.summary['total']['solver']
-    # Measured: fatrop 96 of 96 ticks (93 with a warm-start bound push of 1e-8).  With the speed
-    # row divided by v_max² fatrop answered 89: 7 ticks it never finished went to Ipopt after the
-    # 0.1 s budget.
+    # Measured: fatrop 94 of 96 ticks, Ipopt 2.  With the speed row divided by v_max² fatrop
+    # answered 89: 7 ticks it never finished went to Ipopt after the 0.1 s budget.
     assert solver['solved_by'].get('fatrop', 0) >= 92
     assert solver['fallbacks'] == 0
 

@@ -152,9 +152,12 @@ def test_both_solver_paths_agree_on_a_20_step_horizon_with_three_targets():
 
 
 @pytest.mark.parametrize('solver', ['ipopt', 'fast'])
-def test_initial_state_as_a_parameter_gives_the_same_plan(monkeypatch, solver):
+def test_initial_state_as_a_parameter_gives_the_plan_of_a_fixed_decision_variable(monkeypatch, solver):
     plan = cowboy_shot_plan()
-    lifted = Controller(plan, solver=solver).step(0.0, start_vehicle(plan), predictions(plan, 0.0))
+    monkeypatch.setattr(problem, 'LIFT_INITIAL_STATE', True)
+    lifted_ctrl = Controller(plan, solver=solver)
+    assert next(iter(lifted_ctrl._problems.values())).lifted_initial_state
+    lifted = lifted_ctrl.step(0.0, start_vehicle(plan), predictions(plan, 0.0))
     monkeypatch.setattr(problem, 'LIFT_INITIAL_STATE', False)
     ctrl = Controller(plan, solver=solver)
     assert not next(iter(ctrl._problems.values())).lifted_initial_state
