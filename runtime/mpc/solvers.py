@@ -17,7 +17,7 @@ scaling at a 1 mm/s bound), but a C loop cannot be interrupted inside the proces
 in C cannot be stopped), so a fatrop solve runs in a forked worker (``runtime.mpc.worker``) with a
 budget of :data:`FATROP_BUDGET_S`; when it fails or runs out of time, Ipopt solves the same tick
 from the same initial guess.  On the benchmark scenarios (``benchmarks/mpc.py``) 'fast' reaches Ipopt's
-optimum (objective within 3e-4 relative) in 0.29–0.69 of Ipopt's time.
+optimum (objective within 3e-4 relative) in 0.25–0.57 of Ipopt's time.
 
 CasADi 3.8.2 keeps fatrop's solver from call to call and rebuilds it when a stage's count of fixed
 (lb = ub) or bounded entries changes; the rebuilt solver runs without the options given here
