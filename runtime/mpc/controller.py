@@ -171,9 +171,7 @@ class Controller:
         lbg = problem.lbg.copy()
         lbw, ubw = problem.bounds_with_initial_state(x_init)
         p0, v0 = x_init[dyn.P], x_init[dyn.V]
-        a_max = self.plan.drone.acceleration_max_m_s2
-
-        v_max = self.plan.drone.velocity_max_m_s
+        a_max, v_max = self.plan.drone.acceleration_max_m_s2, self.plan.drone.velocity_max_m_s
 
         def reach(distance: float, closing: float, k: int) -> float:
             # Full acceleration away from the bound for k steps (exact for the ZOH model), until
