@@ -121,4 +121,3 @@ def test_a_buffered_solve_returns_the_keyword_calls_solution_and_stats():
     assert stats['return_status'] == 'Solve_Succeeded'
     np.testing.assert_allclose(x, np.asarray(reference['x']).ravel(), atol=1e-12)
     np.testing.assert_allclose(x, [0.5, 0.5], atol=1e-6)
-
