@@ -76,33 +76,37 @@ class Loop:
 
     results: list[MpcResult] = field(default_factory=list)
     vehicles: list[VehicleState] = field(default_factory=list)
-    shadow: list[MpcResult] = field(default_factory=list)
-    #: Wall time (s) of each ``Controller.step``, solve included, of the driving and the shadow path.
+    #: Wall time (s) of each ``Controller.step``, solve included.
     step_s: list[float] = field(default_factory=list)
-    shadow_step_s: list[float] = field(default_factory=list)
+    #: The same of each shadow controller, by name.
+    shadow: dict[str, list[MpcResult]] = field(default_factory=dict)
+    shadow_step_s: dict[str, list[float]] = field(default_factory=dict)
 
 
 def closed_loop(plan: Plan, ticks: int, vehicle: VehicleState | None = None, solver: str | None = None,
-                shadow_solver: str | None = None,
+                shadows: dict[str, Controller] | None = None,
                 on_tick: Callable[[MpcResult], None] | None = None) -> Loop:
     """Run ``ticks`` MPC ticks; the plant moves to the first planned state (the MPC's own model).
 
-    ``shadow_solver`` solves the same tick with the other path without driving the plant.
+    Each of ``shadows`` solves the same tick without driving the plant, in an order that rotates
+    from tick to tick.
     """
     ctrl = Controller(plan, solver=solver)
-    shadow = Controller(plan, solver=shadow_solver) if shadow_solver else None
+    shadows = shadows or {}
     veh = vehicle if vehicle is not None else start_vehicle(plan)
-    loop = Loop()
+    loop = Loop(shadow={name: [] for name in shadows}, shadow_step_s={name: [] for name in shadows})
+    names = list(shadows)
     t = 0.0
-    for _ in range(ticks):
+    for tick in range(ticks):
         pred = predictions(plan, t)
         t0 = time.perf_counter()
         res = ctrl.step(t, veh, pred)
         loop.step_s.append(time.perf_counter() - t0)
-        if shadow is not None:
+        for i in range(len(names)):
+            name = names[(tick + i) % len(names)]
             t0 = time.perf_counter()
-            loop.shadow.append(shadow.step(t, veh, pred))
-            loop.shadow_step_s.append(time.perf_counter() - t0)
+            loop.shadow[name].append(shadows[name].step(t, veh, pred))
+            loop.shadow_step_s[name].append(time.perf_counter() - t0)
         loop.results.append(res)
         loop.vehicles.append(veh)
         if on_tick is not None:
@@ -192,26 +196,34 @@ def objective_gap(a: MpcResult, b: MpcResult, floor: float = 0.05) -> float:
     return abs(a.objective - b.objective) / max(abs(a.objective), floor)
 
 
-def run(ticks: int) -> dict[str, object]:
-    """Both paths on both scenarios at N = 5 and 20."""
+def run(ticks: int, native: bool = True) -> dict[str, object]:
+    """Both paths on both scenarios at N = 5 and 20; with ``native`` the fast path compiled too."""
     load_before = os.getloadavg()[0]
+    log = (lambda line: print(line, file=sys.stderr)) if native else None
     rows = []
     for scenario, build in (('1-target', one_target_plan), ('3-targets', three_target_plan)):
         for N in (5, 20):
             plan = build(horizon=N, solver='ipopt')
-            loop = closed_loop(plan, ticks, solver='ipopt', shadow_solver='fast')
-            ip, fa = _stats(loop.results, loop.step_s), _stats(loop.shadow, loop.shadow_step_s)
-            fa['rescued_by_ipopt'] = sum(1 for r in loop.shadow if r.solved_by == 'ipopt')
-            gaps = [objective_gap(a, b) for a, b in zip(loop.results, loop.shadow, strict=True)]
-            rows.append({
-                'scenario': scenario,
-                'N': N,
-                'ipopt': ip,
-                'fast': fa,
-                'fast_over_ipopt': {k: round(fa[k] / ip[k], 3) for k in ('p50_ms', 'p90_ms', 'p99_ms', 'max_ms')},
-                'objective_gap_max': round(max(gaps), 5),
-                'objective_gap_p99': round(float(np.percentile(gaps, 99)), 5),
-            })
+            shadows = {'fast': Controller(plan, solver='fast')}
+            if native:
+                shadows['fast_native'] = Controller(plan, solver='fast', native=True, log=log)
+            loop = closed_loop(plan, ticks, solver='ipopt', shadows=shadows)
+            ip = _stats(loop.results, loop.step_s)
+            row: dict[str, object] = {'scenario': scenario, 'N': N, 'ipopt': ip}
+            for name, results in loop.shadow.items():
+                st = _stats(results, loop.shadow_step_s[name])
+                st['rescued_by_ipopt'] = sum(1 for r in results if r.solved_by == 'ipopt')
+                gaps = [objective_gap(a, b) for a, b in zip(loop.results, results, strict=True)]
+                st['objective_gap_max'] = round(max(gaps), 5)
+                st['objective_gap_p99'] = round(float(np.percentile(gaps, 99)), 5)
+                row[name] = st
+                row[f'{name}_over_ipopt'] = {k: round(st[k] / ip[k], 3) for k in ('p50_ms', 'p90_ms', 'p99_ms', 'max_ms')}
+            if native:
+                fa, fn = loop.shadow['fast'], loop.shadow['fast_native']
+                row['fast_native_over_fast'] = {k: round(row['fast_native'][k] / row['fast'][k], 3)  # type: ignore[index]
+                                                for k in ('p50_ms', 'p90_ms', 'p99_ms', 'max_ms')}
+                row['fast_native_gap_to_fast_max'] = round(max(objective_gap(a, b) for a, b in zip(fa, fn, strict=True)), 6)
+            rows.append(row)
     return {'threads': os.environ.get('OMP_NUM_THREADS', 'unset'), 'casadi': getattr(casadi, '__version__', 'unknown'),
             'load_average_1min': [round(load_before, 2), round(os.getloadavg()[0], 2)], 'dt_s': 0.3, 'rows': rows}
 
@@ -220,8 +232,10 @@ def main(argv: list[str] | None = None) -> int:
     """Print the benchmark JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--ticks', type=int, default=240, help='closed-loop ticks per case (default 240)')
+    parser.add_argument('--no-native', action='store_true',
+                        help='leave out the fast path with native code (compiled with gcc on the first run, ~1 min)')
     args = parser.parse_args(argv)
-    json.dump(run(args.ticks), sys.stdout, indent=1)
+    json.dump(run(args.ticks, native=not args.no_native), sys.stdout, indent=1)
     sys.stdout.write('\n')
     return 0
 

@@ -117,13 +117,14 @@ def _bag_callback(plan: Plan, path: Path, images: bool) -> tuple[Callable[[Tick]
 
 def dry_run(plan: Plan, out_dir: Path | str, seed: int = 0, video: bool = True, perception: Perception = 'truth',
             record_bag: bool = True, progress: bool = True, duration_s: float | None = None,
-            detector: str = 'sim', video_fps: float = VIDEO_FPS, solver: str | None = None,
+            detector: str = 'sim', video_fps: float = VIDEO_FPS, solver: str | None = None, native: bool = False,
             bag_images: bool = False, render_scale: float = 1.0, model_path: str | None = None,
             names_path: str | None = None) -> DryRunResult:
     """Fly ``plan`` in the simulator and write report.html, summary.json, preview.mp4, key frames.
 
     ``duration_s`` flies only the first seconds of the shot (tests, quick looks); ``solver``
-    overrides the plan's solver choice; ``record_bag`` also writes the flight as a ROS 2 bag in
+    overrides the plan's solver choice; ``native`` compiles the solver's functions with gcc (cached,
+    see ``runtime.mpc.native``); ``record_bag`` also writes the flight as a ROS 2 bag in
     DIR/flight (states, plans and detections; camera images too with ``bag_images``).
     ``render_scale`` < 1 draws the simulator's images at that fraction of their resolution and
     scales them up (a faster, softer preview).  ``model_path`` and ``names_path`` are the ONNX
@@ -152,7 +153,8 @@ def dry_run(plan: Plan, out_dir: Path | str, seed: int = 0, video: bool = True, 
         from runtime.sim import Simulator
 
         sim = Simulator(plan, seed=seed, render_scale=render_scale)
-        controller = Controller(plan, solver=solver) if solver else Controller(plan)
+        controller = Controller(plan, solver=solver, native=native,
+                                log=(lambda line: print(line, file=sys.stderr)) if progress else None)
         lowlevel = LowLevel(plan)
         estimator = _estimator(plan, perception, detector, model_path, names_path)
         on_tick: list[Callable[[Tick], None]] = []

@@ -19,6 +19,7 @@ examples:
   shot dry-run examples/e1_plane.yaml --perception truth    skip detection: the MPC sees true poses
   shot dry-run shot.yaml --duration 10s --no-video          a quick look at the first 10 s
   shot dry-run shot.yaml --solver fast                      the fast solver path instead of Ipopt
+  shot dry-run shot.yaml --solver fast --native             ... with its functions compiled by gcc (cached)
 
 Open DIR/report.html in a browser: metrics per sequence, plots, the preview video.
 """
@@ -40,6 +41,10 @@ def _dry_run_configure(p: argparse.ArgumentParser) -> None:
     p.add_argument('--solver', choices=('ipopt', 'fast'),
                    help="override the script's controller.solver (fast: fatrop, 1.5-4x faster than Ipopt; a fatrop "
                         'solve that fails or outlasts 0.1 s, 0.3 s cold, is redone by Ipopt)')
+    p.add_argument('--native', action='store_true',
+                   help='compile the solver\'s functions to machine code with gcc: a tick 10-20%% faster, after '
+                        'a compilation of up to a minute per sequence window on first use (cached in '
+                        '$SHOTLANG_CACHE_DIR, default ~/.cache/shotlang/solvers)')
     p.add_argument('--duration', metavar='TIME', help='fly only the first TIME of the shot, e.g. 10s')
     p.add_argument('--no-bag', action='store_true', help='do not record the flight as a ROS 2 bag')
     p.add_argument('--quiet', action='store_true', help='no progress bar')
@@ -77,7 +82,7 @@ def _dry_run(args: argparse.Namespace) -> int:
     try:
         res = dry_run(plan, out, seed=args.seed, video=not args.no_video, perception=args.perception,
                       record_bag=not args.no_bag, progress=not args.quiet, duration_s=duration_s,
-                      detector=args.detector, solver=args.solver, model_path=args.yolo_model,
+                      detector=args.detector, solver=args.solver, native=args.native, model_path=args.yolo_model,
                       names_path=args.yolo_names)
     except DryRunError as exc:
         print(f'shot dry-run: error: {exc}', file=sys.stderr)

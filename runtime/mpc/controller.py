@@ -17,7 +17,7 @@ tick holds them exactly touching.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import numpy as np
@@ -25,9 +25,10 @@ import numpy as np
 from runtime import optics
 from runtime.mpc import dynamics as dyn
 from runtime.mpc.errors import MpcError
+from runtime.mpc.native import native_nlpsols
 from runtime.mpc.problem import Problem, bounds, build_problem, occluders, occlusion_pairs
 from runtime.mpc.result import COST_TERMS, MpcResult, SolveStatus
-from runtime.mpc.solvers import SOLVERS, SolveOutput, SolverPath
+from runtime.mpc.solvers import SOLVERS, SolveOutput, SolverPath, warm_recipe
 from runtime.state import TargetPrediction, VehicleState
 from shotlang.plan import Plan
 
@@ -46,8 +47,13 @@ OCCLUSION_TOUCH_PX = 2.0
 class Controller:
     """Builds the NLPs of a plan once, then solves one per tick (``step``)."""
 
-    def __init__(self, plan: Plan, solver: str | None = None) -> None:
-        """Build one parametrised problem and solver per window of segments a horizon can span."""
+    def __init__(self, plan: Plan, solver: str | None = None, native: bool = False,
+                 log: Callable[[str], None] | None = None) -> None:
+        """Build one parametrised problem and solver per window of segments a horizon can span.
+
+        ``native``: the warm-start solver runs the NLP's functions as machine code, compiled with
+        gcc on first use and cached (``runtime.mpc.native``; ``log`` hears about compilations).
+        """
         if not plan.segments:
             msg = f'plan {plan.name!r} has no segments'
             raise MpcError(msg)
@@ -73,9 +79,13 @@ class Controller:
             window = tuple(range(i, max(i, j) + 1))
             self._window_of[i] = window
             if window not in self._problems:
-                problem = build_problem(plan, window)
-                self._problems[window] = problem
-                self._paths[window] = SolverPath(problem, self.solver, plan.controller.max_cpu_time_s)
+                self._problems[window] = build_problem(plan, window)
+        cpu_s = plan.controller.max_cpu_time_s
+        warm: list[Any] = [None] * len(self._problems)
+        if native:
+            warm = native_nlpsols([warm_recipe(pb, self.solver, cpu_s) for pb in self._problems.values()], log=log)
+        for (window, problem), fn in zip(self._problems.items(), warm, strict=True):
+            self._paths[window] = SolverPath(problem, self.solver, cpu_s, warm_nlpsol=fn)
         self._prev: tuple[float, np.ndarray, np.ndarray] | None = None
         self._occ_memory: dict[int, int] = {}
         self._prev_fallback = False

@@ -27,8 +27,8 @@ free or unbound one.
 Alternatives that were measured: ``sqpmethod`` with ``qrqp`` or fatrop's QP interface (stopped in
 the first QP; with regularisation it converged linearly, 50 iterations); a Gauss-Newton SQP with
 hpipm (one QP takes 11 interior-point iterations, ~2.4 ms at N = 20 with 3 targets, and 2–3 SQP
-iterations a tick: slower than fatrop); CasADi's JIT of the NLP functions (fatrop 1.3× faster per
-tick at -O1, for ~25 s of C compilation per plan window).
+iterations a tick: slower than fatrop).  CasADi's JIT of the NLP functions is an option of the
+controller (``native``, see ``runtime.mpc.native``): it compiles the warm-start solver.
 """
 
 from __future__ import annotations
@@ -41,6 +41,7 @@ import casadi as ca
 import numpy as np
 
 from runtime.mpc.errors import MpcError
+from runtime.mpc.native import NlpsolRecipe
 from runtime.mpc.problem import Problem
 from runtime.mpc.result import SolveStatus
 from runtime.mpc.worker import SolveTimeout, SolveWorker
@@ -126,11 +127,40 @@ class _BufferedNlpsol:
         return self._x.copy(), self._buffer.stats()
 
 
+def nlpsol_options(problem: Problem, solver: str, max_cpu_time_s: float) -> tuple[str, dict[str, Any], dict[str, Any]]:
+    """(CasADi plugin, cold-start options, warm-start options) of a path's NLP solver."""
+    if solver == 'ipopt':
+        opts: dict[str, Any] = {
+            'print_time': False,
+            'ipopt.print_level': 0,
+            'ipopt.sb': 'yes',
+            'ipopt.max_cpu_time': max_cpu_time_s,
+            'ipopt.max_iter': 200,
+            'ipopt.tol': 1e-6,
+            'ipopt.acceptable_tol': 1e-4,
+            'ipopt.acceptable_iter': 5,
+        }
+        return 'ipopt', opts, {**opts, **_WARM_IPOPT}
+    fatrop = {'print_level': 0, 'max_iter': 200, 'tol': 1e-6}
+    opts = {'print_time': False, 'structure_detection': 'auto', 'equality': problem.equality}
+    return 'fatrop', {**opts, 'fatrop': fatrop}, {**opts, 'fatrop': {**fatrop, **_WARM_FATROP}}
+
+
+def warm_recipe(problem: Problem, solver: str, max_cpu_time_s: float) -> NlpsolRecipe:
+    """The warm-start nlpsol of a path, the one that solves nearly every tick."""
+    plugin, _, warm = nlpsol_options(problem, solver, max_cpu_time_s)
+    return NlpsolRecipe(f'mpc_{plugin}_warm', plugin, problem.nlp, warm)
+
+
 class SolverPath:
     """The CasADi nlpsols of one problem on one path: a cold-start and a warm-start configuration."""
 
-    def __init__(self, problem: Problem, solver: str, max_cpu_time_s: float) -> None:
-        """Create the nlpsols (no graph is built after this)."""
+    def __init__(self, problem: Problem, solver: str, max_cpu_time_s: float,
+                 warm_nlpsol: ca.Function | None = None) -> None:
+        """Create the nlpsols (no graph is built after this).
+
+        ``warm_nlpsol`` replaces the warm-start one, e.g. by its native build (``runtime.mpc.native``).
+        """
         if solver not in SOLVERS:
             msg = f'unknown solver {solver!r}, expected one of {SOLVERS!r}'
             raise MpcError(msg)
@@ -139,26 +169,12 @@ class SolverPath:
         self.max_cpu_time_s = max_cpu_time_s
         self._worker: SolveWorker | None = None
         self._rescue: SolverPath | None = None
-        if solver == 'ipopt':
-            opts: dict[str, Any] = {
-                'print_time': False,
-                'ipopt.print_level': 0,
-                'ipopt.sb': 'yes',
-                'ipopt.max_cpu_time': max_cpu_time_s,
-                'ipopt.max_iter': 200,
-                'ipopt.tol': 1e-6,
-                'ipopt.acceptable_tol': 1e-4,
-                'ipopt.acceptable_iter': 5,
-            }
-            self._cold = _BufferedNlpsol(ca.nlpsol('mpc_ipopt', 'ipopt', problem.nlp, opts))
-            self._warm = _BufferedNlpsol(ca.nlpsol('mpc_ipopt_warm', 'ipopt', problem.nlp,
-                                                   {**opts, **_WARM_IPOPT}))
-        else:
-            fatrop = {'print_level': 0, 'max_iter': 200, 'tol': 1e-6}
-            opts = {'print_time': False, 'structure_detection': 'auto', 'equality': problem.equality}
-            self._cold = _BufferedNlpsol(ca.nlpsol('mpc_fatrop', 'fatrop', problem.nlp, {**opts, 'fatrop': fatrop}))
-            self._warm = _BufferedNlpsol(ca.nlpsol('mpc_fatrop_warm', 'fatrop', problem.nlp,
-                                                   {**opts, 'fatrop': {**fatrop, **_WARM_FATROP}}))
+        plugin, cold, warm = nlpsol_options(problem, solver, max_cpu_time_s)
+        self._cold = _BufferedNlpsol(ca.nlpsol(f'mpc_{plugin}', plugin, problem.nlp, cold))
+        if warm_nlpsol is None:
+            warm_nlpsol = ca.nlpsol(f'mpc_{plugin}_warm', plugin, problem.nlp, warm)
+        self._warm = _BufferedNlpsol(warm_nlpsol)
+        if solver == 'fast':
             self._worker = SolveWorker(self._solve_here, min(FATROP_BUDGET_S, max_cpu_time_s))
             self._cold_budget_s = min(FATROP_COLD_BUDGET_S, max_cpu_time_s)
             self._rescue = SolverPath(problem, 'ipopt', max_cpu_time_s)
@@ -225,4 +241,5 @@ class SolverPath:
         )
 
 
-__all__ = ['FATROP_BUDGET_S', 'FATROP_COLD_BUDGET_S', 'SOLVERS', 'SolveOutput', 'SolverPath']
+__all__ = ['FATROP_BUDGET_S', 'FATROP_COLD_BUDGET_S', 'SOLVERS', 'SolveOutput', 'SolverPath', 'nlpsol_options',
+           'warm_recipe']

@@ -13,7 +13,7 @@ import pytest
 
 from benchmarks.mpc import closed_loop, objective_gap, one_target_plan, three_target_plan
 from runtime import optics
-from runtime.mpc import SolveStatus
+from runtime.mpc import Controller, SolveStatus
 from shotlang.expr import Call, Num
 from shotlang.plan import ObstacleSpec, Plan, SceneSpec, Static
 from tests.plans import MM, cowboy_shot_plan, dolly_zoom_plan, person
@@ -213,20 +213,22 @@ def test_occlusion_constraint_keeps_the_boxes_apart():
     assert min(gaps) >= -0.5
 
 
-def _assert_paths_agree_and_converge(loop):
+def _assert_paths_agree_and_converge(plan, ticks):
+    loop = closed_loop(plan, ticks, shadows={'fast': Controller(plan, solver='fast')})
+    fast = loop.shadow['fast']
     assert all(r.status is SolveStatus.SUCCESS and not r.fallback for r in loop.results)
-    assert all(r.status is SolveStatus.SUCCESS and not r.fallback for r in loop.shadow)
-    assert all(r.solved_by == 'fatrop' for r in loop.shadow)
-    assert max(objective_gap(a, b) for a, b in zip(loop.results, loop.shadow, strict=True)) <= 0.01
+    assert all(r.status is SolveStatus.SUCCESS and not r.fallback for r in fast)
+    assert all(r.solved_by == 'fatrop' for r in fast)
+    assert max(objective_gap(a, b) for a, b in zip(loop.results, fast, strict=True)) <= 0.01
 
 
 def test_fast_path_reaches_the_ipopt_optimum_on_the_dolly_zoom_and_every_tick_converges():
     # 18 s: the cowboy shot, the switch at 12 s and the start of the zoom.
-    _assert_paths_agree_and_converge(closed_loop(one_target_plan(horizon=5), 60, shadow_solver='fast'))
+    _assert_paths_agree_and_converge(one_target_plan(horizon=5), 60)
 
 
 def test_fast_path_reaches_the_ipopt_optimum_with_three_targets_and_every_tick_converges():
-    _assert_paths_agree_and_converge(closed_loop(three_target_plan(horizon=5), 40, shadow_solver='fast'))
+    _assert_paths_agree_and_converge(three_target_plan(horizon=5), 40)
 
 
 def test_every_plan_value_is_finite(cowboy):
