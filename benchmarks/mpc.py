@@ -2,10 +2,12 @@
 
 Each scenario runs one closed loop driven by the Ipopt plan (the plant applies the first
 planned state, i.e. the MPC's own model with perfect knowledge of the targets); at every tick
-the fast path solves the *same* problem (same state, same predictions, its own warm start), so
-both paths are timed on identical ticks in the same run and their optima can be compared.
+the fast path, and the fast path with native code (``runtime.mpc.native``), solve the *same*
+problem (same state, same predictions, each its own warm start), so every path is timed on
+identical ticks in the same run and their optima can be compared.  The first run compiles the
+native solvers (about a minute, progress on stderr); later runs load them from the cache.
 
-Run: ``OMP_NUM_THREADS=1 python -m benchmarks.mpc [--ticks 240]``.
+Run: ``OMP_NUM_THREADS=1 python -m benchmarks.mpc [--ticks 240] [--no-native]``.
 """
 
 from __future__ import annotations
