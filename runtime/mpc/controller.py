@@ -236,11 +236,11 @@ class Controller:
                             lbw[i] = bound + allowed
                         else:
                             ubw[i] = bound - allowed
-        for row in problem.fence_rows:
-            room, closing = towards(row.axis, row.sign, row.bound_m)
+        for fence_row in problem.fence_rows:
+            room, closing = towards(fence_row.axis, fence_row.sign, fence_row.bound_m)
             best = room - closing * closing / (2.0 * a_max) - self.dt * max(0.0, closing - a_max * self.N * self.dt)
             if best < FENCE_SLACK_M:
-                lbg[row.row] = best - FENCE_SLACK_M
+                lbg[fence_row.row] = best - FENCE_SLACK_M
         return lbg, lbw, ubw
 
     def _accept(self, problem: Problem, out: SolveOutput, params: np.ndarray, x_init: np.ndarray,

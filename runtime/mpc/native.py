@@ -2,18 +2,18 @@
 
 CasADi evaluates an nlpsol's functions (objective, constraints, their derivatives and the
 Hessian of the Lagrangian) in its SX virtual machine.  Compiled to C at :data:`NATIVE_FLAGS`,
-the same functions make a warm fatrop tick (3 targets, N = 20, ``benchmarks/mpc.py``) about a
-tenth to a sixth faster at the median and a fifth at p90, to the same iterates; -O0 code was
-slower than the virtual machine, -Og gained 6 %, and -O2 took twice as long to compile.
+the same functions reach the same iterates in less time: a warm fatrop tick's p50 on
+``benchmarks/mpc.py`` is 0.89–0.91 of the virtual machine's at 3 targets, N = 20, and 0.74–0.85
+in the other cases; on recorded ticks solved back to back 0.80.  -O0 code was slower than the
+virtual machine, -Og gained 6 %, and -O2 took twice as long to compile as -O1.
 
-Compiling is slow (gcc -O1 takes about 25 s and 0.7 GB for that problem), so each compiled
+Compiling is slow (gcc -O1 takes about 30 s and 0.7 GB for that problem), so each compiled
 solver is saved (CasADi's serialisation with the binary embedded) in :func:`cache_dir`, under a
 hash of everything that goes into it: the NLP's expressions, the solver and its options, CasADi's
 and gcc's versions and the flags.  Later runs load it in about 0.3 s.  Missing solvers are
 compiled in forked child processes, one per core at a time, each in a temporary directory of its
 own (CasADi writes its C file into the current directory).  Loading a saved solver writes its
-library out again (see :func:`_loading`).  Deleting the
-cache is always safe.
+library out again (see :func:`_loading`).  Deleting the cache is always safe.
 """
 
 from __future__ import annotations
@@ -59,7 +59,7 @@ class NlpsolRecipe:
     def key(self) -> str:
         """Hex digest naming the compiled solver in the cache."""
         nlp = ca.Function('nlp', [self.nlp['x'], self.nlp['p']], [self.nlp['f'], self.nlp['g']])
-        head = json.dumps([ca.__version__, _compiler_version(), NATIVE_FLAGS, self.name, self.plugin, self.options],
+        head = json.dumps([getattr(ca, '__version__', ''), _compiler_version(), NATIVE_FLAGS, self.name, self.plugin, self.options],
                           sort_keys=True, default=repr)
         return hashlib.sha256(head.encode() + nlp.serialize().encode()).hexdigest()[:24]
 
@@ -115,10 +115,19 @@ def _loading() -> Iterator[None]:
         try:
             yield
         finally:
-            for line in Path('/proc/self/maps').read_text().splitlines():
-                name = line.split(maxsplit=5)[-1].removesuffix(' (deleted)')
+            for name in _mapped_files():
                 if name.startswith(f'{folder}{os.sep}') and name.endswith('.so'):
                     Path(name).unlink(missing_ok=True)
+
+
+def _mapped_files() -> list[str]:
+    """Paths of the files this process maps (Linux's /proc/self/maps; none elsewhere)."""
+    try:
+        lines = Path('/proc/self/maps').read_text().splitlines()
+    except OSError:
+        return []
+    fields = [line.split(maxsplit=5) for line in lines]
+    return [f[5].removesuffix(' (deleted)') for f in fields if len(f) == 6]
 
 
 @cache
@@ -142,7 +151,7 @@ def _compile(jobs: Sequence[tuple[NlpsolRecipe, Path]], folder: Path, log: Calla
         raise MpcError(msg) from None
     if log is not None:
         log(f'compiling {len(jobs)} solver(s) to native code with {COMPILER} {" ".join(NATIVE_FLAGS)}, once '
-            f'(about 25 s each at 3 targets, N = 20); cache: {folder}')
+            f'(about 30 s each at 3 targets, N = 20); cache: {folder}')
     ctx = mp.get_context('fork')
     pending = list(jobs)
     running: list[tuple[Any, Connection, NlpsolRecipe, float]] = []
@@ -156,7 +165,10 @@ def _compile(jobs: Sequence[tuple[NlpsolRecipe, Path]], folder: Path, log: Calla
             child.close()
             running.append((proc, parent, recipe, time.monotonic()))
         proc, conn, recipe, t0 = running.pop(0)
-        error = conn.recv() if conn.poll(None) else None
+        try:
+            error = conn.recv()
+        except EOFError:  # the child died before it could say why
+            error = None
         proc.join()
         conn.close()
         if error is None and proc.exitcode != 0:
@@ -177,7 +189,7 @@ def _compile_one(recipe: NlpsolRecipe, path: Path, conn: Connection) -> None:
         os.chdir(work)  # CasADi's C file
         libraries = _library_dir()  # its object file and library
         libraries.mkdir(exist_ok=True)
-        jit = {'jit': True, 'compiler': 'shell', 'jit_serialize': 'embed', 'jit_name': 'shotlang_nlp',
+        jit: dict[str, Any] = {'jit': True, 'compiler': 'shell', 'jit_serialize': 'embed', 'jit_name': 'shotlang_nlp',
                'jit_options': {'compiler': COMPILER, 'flags': list(NATIVE_FLAGS), 'verbose': False,
                                'directory': f'{libraries}{os.sep}'}}
         fn = ca.nlpsol(recipe.name, recipe.plugin, recipe.nlp, {**recipe.options, **jit})
