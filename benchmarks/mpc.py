@@ -25,6 +25,7 @@ import casadi
 import numpy as np
 
 from runtime.mpc import Controller, MpcResult, SolveStatus
+from runtime.mpc.blasfeo import loaded_blasfeo
 from runtime.state import TargetPrediction, TargetState, VehicleState, camera_rotation, yaw_rotation
 from shotlang.expr import Binary, Distance, Num
 from shotlang.plan import (
@@ -227,7 +228,7 @@ def run(ticks: int, native: bool = True) -> dict[str, object]:
                 row['fast_native_gap_to_fast_max'] = round(max(objective_gap(a, b) for a, b in zip(fa, fn, strict=True)), 6)
             rows.append(row)
     return {'threads': os.environ.get('OMP_NUM_THREADS', 'unset'), 'casadi': getattr(casadi, '__version__', 'unknown'),
-            'load_average_1min': [round(load_before, 2), round(os.getloadavg()[0], 2)], 'dt_s': 0.3, 'rows': rows}
+            'blasfeo': loaded_blasfeo(), 'load_average_1min': [round(load_before, 2), round(os.getloadavg()[0], 2)], 'dt_s': 0.3, 'rows': rows}
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -22,6 +22,10 @@ examples:
   shot dry-run shot.yaml --solver fast --native             ... with its functions compiled by gcc (cached)
 
 Open DIR/report.html in a browser: metrics per sequence, plots, the preview video.
+
+environment:
+  SHOTLANG_CACHE_DIR   where --native keeps compiled solvers (default ~/.cache/shotlang/solvers)
+  SHOTLANG_BLASFEO     a BLASFEO library built for this CPU, for the fast solver (see README)
 """
 
 

@@ -24,6 +24,7 @@ import numpy as np
 
 from runtime import optics
 from runtime.mpc import dynamics as dyn
+from runtime.mpc.blasfeo import load_configured
 from runtime.mpc.errors import MpcError
 from runtime.mpc.native import native_nlpsols
 from runtime.mpc.problem import Problem, bounds, build_problem, occluders, occlusion_pairs
@@ -62,6 +63,8 @@ class Controller:
         if self.solver not in SOLVERS:
             msg = f'unknown solver {self.solver!r}, expected one of {SOLVERS!r}'
             raise MpcError(msg)
+        if self.solver == 'fast':
+            load_configured()  # $SHOTLANG_BLASFEO, before fatrop's plugin loads
         self.N = plan.controller.horizon_steps
         self.dt = plan.controller.dt_s
         if self.N < 1 or self.dt <= 0:
