@@ -12,8 +12,9 @@ fatrop plugin, :func:`load_configured` loads that library and an empty one whose
 one fatrop asks for (``libblasfeo.so.0``): the dynamic loader takes the empty one as fatrop's
 BLASFEO, so CasADi's own copy is never loaded, and fatrop's calls resolve to the given library.
 It has to happen before the plugin loads, in a fresh process; the controller does it when it
-builds a 'fast' path.  The library must be a BLASFEO (the same panel-major matrix structure,
-which every x86-64 target shares) built for a CPU at most as new as this one.
+builds a 'fast' path.  The library must be a BLASFEO whose matrices are panels of 4 rows, as
+in CasADi's build (every target but X64_INTEL_SKYLAKE_X, whose panels have 8 rows), built for a
+CPU this one can run.
 """
 
 from __future__ import annotations
@@ -24,6 +25,7 @@ import subprocess
 from pathlib import Path
 
 from runtime.mpc.errors import MpcError
+from runtime.mpc.native import cache_dir, mapped_files
 
 #: Environment variable naming the BLASFEO shared library fatrop should use.
 BLASFEO_ENV = 'SHOTLANG_BLASFEO'
@@ -32,16 +34,11 @@ FATROP_BLASFEO_SONAME = 'libblasfeo.so.0'
 
 
 def loaded_blasfeo() -> list[str]:
-    """Paths of the BLASFEO libraries this process has mapped as code (Linux's /proc/self/maps)."""
-    try:
-        lines = Path('/proc/self/maps').read_text().splitlines()
-    except OSError:
-        return []
-    found = []
-    for line in lines:
-        fields = line.split(maxsplit=5)
-        if len(fields) == 6 and 'x' in fields[1] and 'blasfeo' in Path(fields[5]).name and fields[5] not in found:
-            found.append(fields[5])
+    """Paths of the BLASFEO libraries this process has mapped (Linux's /proc/self/maps)."""
+    found: list[str] = []
+    for name in mapped_files():
+        if 'blasfeo' in Path(name).name and name not in found:
+            found.append(name)
     return found
 
 
@@ -83,8 +80,6 @@ def load_configured() -> Path | None:
 
 def _soname_stub() -> Path:
     """An empty shared library whose soname is :data:`FATROP_BLASFEO_SONAME` (built with gcc once)."""
-    from runtime.mpc.native import cache_dir
-
     stub = cache_dir() / 'fatrop-soname-stub.so'  # no 'blasfeo' in the name: loaded_blasfeo() skips it
     if stub.is_file():
         return stub

@@ -115,12 +115,12 @@ def _loading() -> Iterator[None]:
         try:
             yield
         finally:
-            for name in _mapped_files():
+            for name in mapped_files():
                 if name.startswith(f'{folder}{os.sep}') and name.endswith('.so'):
                     Path(name).unlink(missing_ok=True)
 
 
-def _mapped_files() -> list[str]:
+def mapped_files() -> list[str]:
     """Paths of the files this process maps (Linux's /proc/self/maps; none elsewhere)."""
     try:
         lines = Path('/proc/self/maps').read_text().splitlines()
@@ -206,4 +206,4 @@ def _compile_one(recipe: NlpsolRecipe, path: Path, conn: Connection) -> None:
         shutil.rmtree(work, ignore_errors=True)
 
 
-__all__ = ['CACHE_ENV', 'NATIVE_FLAGS', 'NlpsolRecipe', 'cache_dir', 'native_nlpsols']
+__all__ = ['CACHE_ENV', 'NATIVE_FLAGS', 'NlpsolRecipe', 'cache_dir', 'mapped_files', 'native_nlpsols']
