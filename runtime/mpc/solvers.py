@@ -169,10 +169,11 @@ class SolverPath:
         self.max_cpu_time_s = max_cpu_time_s
         self._worker: SolveWorker | None = None
         self._rescue: SolverPath | None = None
-        plugin, cold, warm = nlpsol_options(problem, solver, max_cpu_time_s)
+        plugin, cold, _ = nlpsol_options(problem, solver, max_cpu_time_s)
         self._cold = _BufferedNlpsol(ca.nlpsol(f'mpc_{plugin}', plugin, problem.nlp, cold))
         if warm_nlpsol is None:
-            warm_nlpsol = ca.nlpsol(f'mpc_{plugin}_warm', plugin, problem.nlp, warm)
+            recipe = warm_recipe(problem, solver, max_cpu_time_s)
+            warm_nlpsol = ca.nlpsol(recipe.name, recipe.plugin, recipe.nlp, recipe.options)
         self._warm = _BufferedNlpsol(warm_nlpsol)
         if solver == 'fast':
             self._worker = SolveWorker(self._solve_here, min(FATROP_BUDGET_S, max_cpu_time_s))
