@@ -7,7 +7,7 @@ problem (same state, same predictions, each its own warm start), so every path i
 identical ticks in the same run and their optima can be compared.  The first run compiles the
 native solvers (about a minute, progress on stderr); later runs load them from the cache.
 
-Run: ``OMP_NUM_THREADS=1 python -m benchmarks.mpc [--ticks 240] [--no-native]``.
+Run: ``OMP_NUM_THREADS=1 python -m benchmarks.mpc [--ticks 240] [--no-native] [--blasfeo LIB]``.
 """
 
 from __future__ import annotations
@@ -16,16 +16,18 @@ import argparse
 import json
 import math
 import os
+import subprocess
 import sys
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import casadi
 import numpy as np
 
 from runtime.mpc import Controller, MpcResult, SolveStatus
-from runtime.mpc.blasfeo import loaded_blasfeo
+from runtime.mpc.blasfeo import BLASFEO_ENV, loaded_blasfeo
 from runtime.state import TargetPrediction, TargetState, VehicleState, camera_rotation, yaw_rotation
 from shotlang.expr import Binary, Distance, Num
 from shotlang.plan import (
@@ -199,7 +201,7 @@ def objective_gap(a: MpcResult, b: MpcResult, floor: float = 0.05) -> float:
     return abs(a.objective - b.objective) / max(abs(a.objective), floor)
 
 
-def run(ticks: int, native: bool = True) -> dict[str, object]:
+def run(ticks: int, native: bool = True) -> dict[str, Any]:
     """Both paths on both scenarios at N = 5 and 20; with ``native`` the fast path compiled too."""
     load_before = os.getloadavg()[0]
     log = (lambda line: print(line, file=sys.stderr)) if native else None
@@ -231,14 +233,43 @@ def run(ticks: int, native: bool = True) -> dict[str, object]:
             'blasfeo': loaded_blasfeo(), 'load_average_1min': [round(load_before, 2), round(os.getloadavg()[0], 2)], 'dt_s': 0.3, 'rows': rows}
 
 
+def with_tuned_blasfeo(result: dict[str, Any], library: str, ticks: int, native: bool) -> dict[str, Any]:
+    """``result`` with each row's fast paths measured again in a child process on ``library``.
+
+    Which BLASFEO fatrop uses is fixed per process (``runtime.mpc.blasfeo``), so the other one
+    runs right after this one, on the same (deterministic) ticks.
+    """
+    cmd = [sys.executable, '-m', 'benchmarks.mpc', '--ticks', str(ticks)] + ([] if native else ['--no-native'])
+    done = subprocess.run(cmd, env={**os.environ, BLASFEO_ENV: library}, capture_output=True, text=True, check=False)
+    if done.returncode != 0:
+        msg = f'the run on {library} failed: {(done.stderr.strip().splitlines() or ["no message"])[-1]}'
+        raise SystemExit(msg)
+    tuned = json.loads(done.stdout)
+    result['tuned_blasfeo'] = tuned['blasfeo']
+    for row, other in zip(result['rows'], tuned['rows'], strict=True):
+        for name in [n for n in ('fast', 'fast_native') if n in row]:
+            row[f'{name}_tuned_blasfeo'] = other[name]
+            row[f'{name}_tuned_over_generic'] = {k: round(other[name][k] / row[name][k], 3)
+                                                 for k in ('p50_ms', 'p90_ms', 'p99_ms', 'max_ms')}
+    return result
+
+
 def main(argv: list[str] | None = None) -> int:
     """Print the benchmark JSON."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument('--ticks', type=int, default=240, help='closed-loop ticks per case (default 240)')
     parser.add_argument('--no-native', action='store_true',
                         help='leave out the fast path with native code (compiled with gcc on the first run, ~1 min)')
+    parser.add_argument('--blasfeo', metavar='LIB',
+                        help='also measure the fast paths on this BLASFEO library (a second process, see '
+                             'runtime/mpc/blasfeo.py)')
     args = parser.parse_args(argv)
-    json.dump(run(args.ticks, native=not args.no_native), sys.stdout, indent=1)
+    if args.blasfeo and os.environ.get(BLASFEO_ENV):
+        parser.error(f'--blasfeo compares against CasADi\'s BLASFEO: unset {BLASFEO_ENV} first')
+    result = run(args.ticks, native=not args.no_native)
+    if args.blasfeo:
+        result = with_tuned_blasfeo(result, args.blasfeo, args.ticks, native=not args.no_native)
+    json.dump(result, sys.stdout, indent=1)
     sys.stdout.write('\n')
     return 0
 
