@@ -201,6 +201,11 @@ def objective_gap(a: MpcResult, b: MpcResult, floor: float = 0.05) -> float:
     return abs(a.objective - b.objective) / max(abs(a.objective), floor)
 
 
+def _ratios(a: dict[str, Any], b: dict[str, Any]) -> dict[str, float]:
+    """a / b of the time percentiles of two ``_stats``."""
+    return {k: round(a[k] / b[k], 3) for k in ('p50_ms', 'p90_ms', 'p99_ms', 'max_ms')}
+
+
 def run(ticks: int, native: bool = True) -> dict[str, Any]:
     """Both paths on both scenarios at N = 5 and 20; with ``native`` the fast path compiled too."""
     load_before = os.getloadavg()[0]
@@ -214,7 +219,7 @@ def run(ticks: int, native: bool = True) -> dict[str, Any]:
                 shadows['fast_native'] = Controller(plan, solver='fast', native=True, log=log)
             loop = closed_loop(plan, ticks, solver='ipopt', shadows=shadows)
             ip = _stats(loop.results, loop.step_s)
-            row: dict[str, object] = {'scenario': scenario, 'N': N, 'ipopt': ip}
+            row: dict[str, Any] = {'scenario': scenario, 'N': N, 'ipopt': ip}
             for name, results in loop.shadow.items():
                 st = _stats(results, loop.shadow_step_s[name])
                 st['rescued_by_ipopt'] = sum(1 for r in results if r.solved_by == 'ipopt')
@@ -222,11 +227,10 @@ def run(ticks: int, native: bool = True) -> dict[str, Any]:
                 st['objective_gap_max'] = round(max(gaps), 5)
                 st['objective_gap_p99'] = round(float(np.percentile(gaps, 99)), 5)
                 row[name] = st
-                row[f'{name}_over_ipopt'] = {k: round(st[k] / ip[k], 3) for k in ('p50_ms', 'p90_ms', 'p99_ms', 'max_ms')}
+                row[f'{name}_over_ipopt'] = _ratios(st, ip)
             if native:
                 fa, fn = loop.shadow['fast'], loop.shadow['fast_native']
-                row['fast_native_over_fast'] = {k: round(row['fast_native'][k] / row['fast'][k], 3)  # type: ignore[index]
-                                                for k in ('p50_ms', 'p90_ms', 'p99_ms', 'max_ms')}
+                row['fast_native_over_fast'] = _ratios(row['fast_native'], row['fast'])
                 row['fast_native_gap_to_fast_max'] = round(max(objective_gap(a, b) for a, b in zip(fa, fn, strict=True)), 6)
             rows.append(row)
     return {'threads': os.environ.get('OMP_NUM_THREADS', 'unset'), 'casadi': getattr(casadi, '__version__', 'unknown'),
@@ -249,8 +253,7 @@ def with_tuned_blasfeo(result: dict[str, Any], library: str, ticks: int, native:
     for row, other in zip(result['rows'], tuned['rows'], strict=True):
         for name in [n for n in ('fast', 'fast_native') if n in row]:
             row[f'{name}_tuned_blasfeo'] = other[name]
-            row[f'{name}_tuned_over_generic'] = {k: round(other[name][k] / row[name][k], 3)
-                                                 for k in ('p50_ms', 'p90_ms', 'p99_ms', 'max_ms')}
+            row[f'{name}_tuned_over_generic'] = _ratios(other[name], row[name])
     return result
 
 

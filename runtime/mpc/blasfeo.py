@@ -64,8 +64,9 @@ def load_configured() -> Path | None:
     if not library.is_file():
         msg = f'{BLASFEO_ENV}={value!r}: no such file'
         raise MpcError(msg)
-    if loaded_blasfeo():
-        msg = (f'{BLASFEO_ENV} is set, but this process already loaded BLASFEO ({loaded_blasfeo()[0]}): '
+    already = loaded_blasfeo()
+    if already:
+        msg = (f'{BLASFEO_ENV} is set, but this process already loaded BLASFEO ({already[0]}): '
                'set it before the first fatrop solver is built')
         raise MpcError(msg)
     try:
